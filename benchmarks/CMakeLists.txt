@@ -1,0 +1,16 @@
+find_package(benchmark REQUIRED)
+
+add_library(ccge_bench_support STATIC peak_flops.cpp)
+set_source_files_properties(peak_flops.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+target_include_directories(ccge_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ccge_bench_support PUBLIC benchmark::benchmark)
+ccge_target_warnings(ccge_bench_support)
+
+# bench_core: networks and optimizers (Google Benchmark; --benchmark_format=json for JSON).
+add_executable(bench_core bench_mlp.cpp)
+target_link_libraries(bench_core PRIVATE ccge::core ccge_bench_support)
+ccge_target_warnings(bench_core)
+
+# A short smoke run keeps the benchmarks working; the figures come from scripts/bench.sh.
+add_test(NAME bench_core_smoke
+  COMMAND bench_core --benchmark_min_time=0.001 --benchmark_filter=Batch1)

@@ -1,0 +1,117 @@
+#include "peak_flops.hpp"
+
+#include <immintrin.h>
+
+#include <chrono>
+
+namespace ccge::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Runs `iterations` rounds of 12 FMA chains; returns FLOP performed.
+template <typename Kernel>
+double time_kernel(Kernel kernel, double seconds) {
+  std::int64_t iterations = 1 << 14;
+  for (;;) {
+    const auto t0 = Clock::now();
+    const double flop = kernel(iterations);
+    const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
+    if (dt > seconds) return flop / dt * 1e-9;
+    iterations *= 2;
+  }
+}
+
+__attribute__((target("avx512f"))) double fma_avx512(std::int64_t n) {
+  __m512 acc[12];
+  for (int i = 0; i < 12; ++i) acc[i] = _mm512_set1_ps(1.0f + 1e-3f * static_cast<float>(i));
+  const __m512 a = _mm512_set1_ps(0.999999f), b = _mm512_set1_ps(1e-7f);
+  for (std::int64_t k = 0; k < n; ++k) {
+#pragma GCC unroll 12
+    for (int i = 0; i < 12; ++i) acc[i] = _mm512_fmadd_ps(acc[i], a, b);
+    asm volatile("" : "+v"(acc[0]), "+v"(acc[1]), "+v"(acc[2]), "+v"(acc[3]));
+  }
+  __m512 s = acc[0];
+  for (int i = 1; i < 12; ++i) s = _mm512_add_ps(s, acc[i]);
+  volatile float sink = _mm512_reduce_add_ps(s);
+  (void)sink;
+  return static_cast<double>(n) * 12 * 16 * 2;
+}
+
+__attribute__((target("avx2,fma"))) double fma_avx2(std::int64_t n) {
+  __m256 acc[12];
+  for (int i = 0; i < 12; ++i) acc[i] = _mm256_set1_ps(1.0f + 1e-3f * static_cast<float>(i));
+  const __m256 a = _mm256_set1_ps(0.999999f), b = _mm256_set1_ps(1e-7f);
+  for (std::int64_t k = 0; k < n; ++k) {
+#pragma GCC unroll 12
+    for (int i = 0; i < 12; ++i) acc[i] = _mm256_fmadd_ps(acc[i], a, b);
+    asm volatile("" : "+x"(acc[0]), "+x"(acc[1]), "+x"(acc[2]), "+x"(acc[3]));
+  }
+  __m256 s = acc[0];
+  for (int i = 1; i < 12; ++i) s = _mm256_add_ps(s, acc[i]);
+  alignas(32) float out[8];
+  _mm256_store_ps(out, s);
+  volatile float sink = out[0];
+  (void)sink;
+  return static_cast<double>(n) * 12 * 8 * 2;
+}
+
+// SSE2 has no FMA: a multiply and an add per element. (This file is compiled with
+// -ffp-contract=off so that -march=native cannot turn them into FMAs.)
+double mul_add_sse(std::int64_t n) {
+  __m128 acc[12];
+  for (int i = 0; i < 12; ++i) acc[i] = _mm_set1_ps(1.0f + 1e-3f * static_cast<float>(i));
+  const __m128 a = _mm_set1_ps(0.999999f), b = _mm_set1_ps(1e-7f);
+  for (std::int64_t k = 0; k < n; ++k) {
+#pragma GCC unroll 12
+    for (int i = 0; i < 12; ++i) acc[i] = _mm_add_ps(_mm_mul_ps(acc[i], a), b);
+    asm volatile("" : "+x"(acc[0]), "+x"(acc[1]), "+x"(acc[2]), "+x"(acc[3]));
+  }
+  __m128 s = acc[0];
+  for (int i = 1; i < 12; ++i) s = _mm_add_ps(s, acc[i]);
+  volatile float sink = _mm_cvtss_f32(s);
+  (void)sink;
+  return static_cast<double>(n) * 12 * 4 * 2;
+}
+
+}  // namespace
+
+PeakFlops measure_peak_flops(double seconds) {
+  // Noise (the other core, the hypervisor) only ever lowers a measurement: keep the best of
+  // several short runs.
+  auto best_of = [seconds](auto kernel) {
+    double best = 0.0;
+    for (int r = 0; r < 5; ++r) {
+      const double g = time_kernel(kernel, seconds / 5);
+      best = g > best ? g : best;
+    }
+    return best;
+  };
+  PeakFlops p;
+  p.gflops_sse = best_of(mul_add_sse);
+  p.gflops = p.gflops_sse;
+  p.isa = "sse2";
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+    p.gflops_avx2 = best_of(fma_avx2);
+    if (p.gflops_avx2 > p.gflops) {
+      p.gflops = p.gflops_avx2;
+      p.isa = "avx2+fma";
+    }
+  }
+  if (__builtin_cpu_supports("avx512f")) {
+    p.gflops_avx512 = best_of(fma_avx512);
+    if (p.gflops_avx512 > p.gflops) {
+      p.gflops = p.gflops_avx512;
+      p.isa = "avx512f";
+    }
+  }
+  return p;
+}
+
+const PeakFlops& machine_peak() {
+  static const PeakFlops peak = measure_peak_flops();
+  return peak;
+}
+
+}  // namespace ccge::bench

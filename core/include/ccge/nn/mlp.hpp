@@ -1,0 +1,361 @@
+// Multi-layer perceptron with compile-time layer sizes.
+//
+//   using Actor = ccge::nn::Mlp<float, 20, 64, 64, 8, ccge::nn::ReLU>;           // identity output
+//   using Head  = ccge::nn::Mlp<float, 24, 64, 64, 2, ccge::nn::ReLU, ccge::nn::Softplus>;
+//
+// Template arguments: the scalar, then the layer widths (input first, output last), then the
+// hidden activation and optionally the output activation (identity by default).
+//
+// Memory: the parameters are one flat, 64-byte aligned array inside the Mlp (each weight
+// matrix and bias vector starts on a 16-element boundary; the padding stays zero), so that
+// optimizers, Polyak averaging, clipping and serialisation work on a single vector. Weights
+// are stored row-major (out x in, the PyTorch layout). Activations, deltas and the input
+// gradient live in a caller-owned Workspace<Batch>, so one network serves several batch
+// sizes without copies; parameter gradients live in a caller-owned Gradient. Nothing here
+// allocates; large instances belong in static storage or an arena, never on the stack.
+//
+// Batches are column-major matrices with one sample per column: input (inputs x Batch).
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <type_traits>
+
+#include "ccge/eigen.hpp"
+#include "ccge/nn/activation.hpp"
+#include "ccge/rng.hpp"
+
+namespace ccge::nn {
+
+namespace detail {
+
+// Storage segments start on 16-element boundaries (64 bytes for float).
+constexpr int pad16(int n) noexcept { return (n + 15) / 16 * 16; }
+
+template <typename V>
+constexpr long long spec_value(V v) noexcept {
+  return static_cast<long long>(v);
+}
+
+// Parses <sizes..., hidden activation [, output activation]>.
+template <auto... Spec>
+struct MlpShape {
+  static constexpr int kCount = sizeof...(Spec);
+  static constexpr std::array<bool, kCount> kIsActivation = {
+      std::is_same_v<std::remove_cv_t<decltype(Spec)>, Activation>...};
+  static constexpr std::array<long long, kCount> kRaw = {spec_value(Spec)...};
+
+  static constexpr int kNumSizes = [] {
+    int n = 0;
+    while (n < kCount && !kIsActivation[n]) ++n;
+    return n;
+  }();
+  static constexpr int kNumActivations = kCount - kNumSizes;
+
+  static constexpr bool kWellFormed = [] {
+    for (int i = kNumSizes; i < kCount; ++i)
+      if (!kIsActivation[i]) return false;
+    if (kNumActivations < 1 || kNumActivations > 2 || kNumSizes < 2) return false;
+    for (int i = 0; i < kNumSizes; ++i)
+      if (kRaw[i] < 1 || kRaw[i] > (1 << 16)) return false;
+    return true;
+  }();
+
+  static constexpr int size(int i) noexcept { return static_cast<int>(kRaw[i]); }
+  static constexpr Activation hidden() noexcept { return static_cast<Activation>(kRaw[kNumSizes]); }
+  static constexpr Activation output() noexcept {
+    return kNumActivations == 2 ? static_cast<Activation>(kRaw[kNumSizes + 1])
+                                : Activation::Identity;
+  }
+};
+
+}  // namespace detail
+
+template <typename T, auto... Spec>
+class Mlp {
+  using Shape = detail::MlpShape<Spec...>;
+  static_assert(std::is_floating_point_v<T>, "Mlp scalar must be float or double");
+  static_assert(Shape::kWellFormed,
+                "Mlp<T, in, hidden..., out, hidden activation [, output activation]>: at least "
+                "two positive sizes (<= 65536), then one or two ccge::nn::Activation values");
+
+ public:
+  using Scalar = T;
+  static constexpr int kLayers = Shape::kNumSizes - 1;
+  static constexpr int kInputs = Shape::size(0);
+  static constexpr int kOutputs = Shape::size(Shape::kNumSizes - 1);
+  static constexpr Activation kHiddenActivation = Shape::hidden();
+  static constexpr Activation kOutputActivation = Shape::output();
+
+  // Width of layer boundary i: 0 is the input, kLayers the output.
+  static constexpr int width(int i) noexcept { return Shape::size(i); }
+  template <int L>
+  static constexpr int kIn = width(L);
+  template <int L>
+  static constexpr int kOut = width(L + 1);
+  template <int L>
+  static constexpr Activation kActivation =
+      L + 1 == kLayers ? kOutputActivation : kHiddenActivation;
+
+  // Widest layer output (sizes the backward ping-pong buffers).
+  static constexpr int kMaxOutWidth = [] {
+    int m = 0;
+    for (int i = 1; i <= kLayers; ++i) m = width(i) > m ? width(i) : m;
+    return m;
+  }();
+
+  // Offsets into the flat parameter array.
+  static constexpr int weight_offset(int layer) noexcept {
+    int offset = 0;
+    for (int l = 0; l < layer; ++l)
+      offset += detail::pad16(width(l) * width(l + 1)) + detail::pad16(width(l + 1));
+    return offset;
+  }
+  static constexpr int bias_offset(int layer) noexcept {
+    return weight_offset(layer) + detail::pad16(width(layer) * width(layer + 1));
+  }
+  // Length of the flat (padded) parameter array.
+  static constexpr int kParams = weight_offset(kLayers);
+  // Number of real parameters (what a framework would report; what is serialised).
+  static constexpr int kLogicalParams = [] {
+    int n = 0;
+    for (int l = 0; l < kLayers; ++l) n += width(l) * width(l + 1) + width(l + 1);
+    return n;
+  }();
+  // Multiply-accumulates of one sample's forward pass.
+  static constexpr long long kMacsPerSample = [] {
+    long long n = 0;
+    for (int l = 0; l < kLayers; ++l) n += static_cast<long long>(width(l)) * width(l + 1);
+    return n;
+  }();
+
+  template <int L>
+  using WeightMatrix =
+      Eigen::Matrix<T, kOut<L>, kIn<L>,
+                    (kIn<L> == 1 && kOut<L> != 1) ? Eigen::ColMajor : Eigen::RowMajor>;
+  template <int L>
+  using BiasVector = Eigen::Matrix<T, kOut<L>, 1>;
+  template <int Rows, int Batch>
+  using BatchMatrix = Eigen::Matrix<T, Rows, Batch>;
+  template <int Batch>
+  using InputBatch = BatchMatrix<kInputs, Batch>;
+  template <int Batch>
+  using OutputBatch = BatchMatrix<kOutputs, Batch>;
+
+  // A flat array shaped like the parameters: the network itself and its gradients.
+  class Buffer {
+   public:
+    T* data() noexcept { return data_; }
+    const T* data() const noexcept { return data_; }
+    static constexpr int size() noexcept { return kParams; }
+    void set_zero() noexcept {
+      for (T& x : data_) x = T(0);
+    }
+
+    template <int L>
+    Eigen::Map<WeightMatrix<L>, Eigen::AlignedMax> weight() noexcept {
+      return Eigen::Map<WeightMatrix<L>, Eigen::AlignedMax>(data_ + weight_offset(L));
+    }
+    template <int L>
+    Eigen::Map<const WeightMatrix<L>, Eigen::AlignedMax> weight() const noexcept {
+      return Eigen::Map<const WeightMatrix<L>, Eigen::AlignedMax>(data_ + weight_offset(L));
+    }
+    template <int L>
+    Eigen::Map<BiasVector<L>, Eigen::AlignedMax> bias() noexcept {
+      return Eigen::Map<BiasVector<L>, Eigen::AlignedMax>(data_ + bias_offset(L));
+    }
+    template <int L>
+    Eigen::Map<const BiasVector<L>, Eigen::AlignedMax> bias() const noexcept {
+      return Eigen::Map<const BiasVector<L>, Eigen::AlignedMax>(data_ + bias_offset(L));
+    }
+
+   private:
+    alignas(64) T data_[kParams] = {};
+  };
+
+  using Gradient = Buffer;
+
+  // Per-batch-size scratch: the input, every layer's output, two ping-pong delta buffers and
+  // the gradient with respect to the input.
+  template <int Batch>
+  class Workspace {
+    static_assert(Batch >= 1, "batch size must be positive");
+
+   public:
+    static constexpr int kBatch = Batch;
+
+    Eigen::Map<InputBatch<Batch>, Eigen::AlignedMax> input() noexcept {
+      return Eigen::Map<InputBatch<Batch>, Eigen::AlignedMax>(storage_ + kInputOffset);
+    }
+    Eigen::Map<const InputBatch<Batch>, Eigen::AlignedMax> input() const noexcept {
+      return Eigen::Map<const InputBatch<Batch>, Eigen::AlignedMax>(storage_ + kInputOffset);
+    }
+    // Output of layer L (after its activation).
+    template <int L>
+    Eigen::Map<BatchMatrix<kOut<L>, Batch>, Eigen::AlignedMax> activation() noexcept {
+      return Eigen::Map<BatchMatrix<kOut<L>, Batch>, Eigen::AlignedMax>(storage_ +
+                                                                        activation_offset(L));
+    }
+    template <int L>
+    Eigen::Map<const BatchMatrix<kOut<L>, Batch>, Eigen::AlignedMax> activation() const noexcept {
+      return Eigen::Map<const BatchMatrix<kOut<L>, Batch>, Eigen::AlignedMax>(storage_ +
+                                                                              activation_offset(L));
+    }
+    Eigen::Map<const OutputBatch<Batch>, Eigen::AlignedMax> output() const noexcept {
+      return activation<kLayers - 1>();
+    }
+    // dLoss/dInput, filled by backward() when asked for.
+    Eigen::Map<const InputBatch<Batch>, Eigen::AlignedMax> input_gradient() const noexcept {
+      return Eigen::Map<const InputBatch<Batch>, Eigen::AlignedMax>(storage_ + kInputGradOffset);
+    }
+
+   private:
+    friend class Mlp;
+    static constexpr int activation_offset(int layer) noexcept {
+      int offset = detail::pad16(kInputs * Batch);
+      for (int l = 0; l < layer; ++l) offset += detail::pad16(width(l + 1) * Batch);
+      return offset;
+    }
+    static constexpr int kInputOffset = 0;
+    static constexpr int kDeltaSize = detail::pad16(kMaxOutWidth * Batch);
+    static constexpr int kDeltaOffset = activation_offset(kLayers);
+    static constexpr int kInputGradOffset = kDeltaOffset + 2 * kDeltaSize;
+    static constexpr int kStorage = kInputGradOffset + detail::pad16(kInputs * Batch);
+
+    // dLoss/d(output of layer L); layers alternate between the two buffers.
+    template <int L>
+    Eigen::Map<BatchMatrix<kOut<L>, Batch>, Eigen::AlignedMax> delta() noexcept {
+      return Eigen::Map<BatchMatrix<kOut<L>, Batch>, Eigen::AlignedMax>(storage_ + kDeltaOffset +
+                                                                        (L % 2) * kDeltaSize);
+    }
+    Eigen::Map<InputBatch<Batch>, Eigen::AlignedMax> input_gradient_mut() noexcept {
+      return Eigen::Map<InputBatch<Batch>, Eigen::AlignedMax>(storage_ + kInputGradOffset);
+    }
+
+    alignas(64) T storage_[kStorage] = {};
+  };
+
+  struct BackwardOptions {
+    bool input_gradient = false;  // also compute dLoss/dInput into the workspace
+    bool accumulate = false;      // add to the Gradient instead of overwriting it
+  };
+
+  Mlp() noexcept = default;
+
+  T* data() noexcept { return params_.data(); }
+  const T* data() const noexcept { return params_.data(); }
+  Buffer& params() noexcept { return params_; }
+  const Buffer& params() const noexcept { return params_; }
+  template <int L>
+  auto weight() noexcept {
+    return params_.template weight<L>();
+  }
+  template <int L>
+  auto weight() const noexcept {
+    return params_.template weight<L>();
+  }
+  template <int L>
+  auto bias() noexcept {
+    return params_.template bias<L>();
+  }
+  template <int L>
+  auto bias() const noexcept {
+    return params_.template bias<L>();
+  }
+
+  // PyTorch's nn.Linear default: weights and biases ~ U(-1/sqrt(in), 1/sqrt(in)), drawn layer
+  // by layer, weights in row-major order, then the bias.
+  void init(Rng& rng) noexcept {
+    params_.set_zero();
+    init_layer<0>(rng);
+  }
+
+  // Forward pass on ws.input(); the result is ws.output().
+  template <int Batch>
+  void forward(Workspace<Batch>& ws) const noexcept {
+    forward_layer<Batch, 0>(ws);
+  }
+
+  // Copies x into ws.input(), runs forward and returns ws.output().
+  template <int Batch, typename DerivedX>
+  Eigen::Map<const OutputBatch<Batch>, Eigen::AlignedMax> forward(
+      const Eigen::MatrixBase<DerivedX>& x, Workspace<Batch>& ws) const noexcept {
+    ws.input() = x;
+    forward(ws);
+    return ws.output();
+  }
+
+  // Backward pass after forward(ws) on the same workspace. d_output = dLoss/dOutput
+  // (kOutputs x Batch). Parameter gradients go to *grad (skipped if grad is null);
+  // dLoss/dInput to ws.input_gradient() when options.input_gradient is set.
+  template <int Batch, typename DerivedD>
+  void backward(Workspace<Batch>& ws, const Eigen::MatrixBase<DerivedD>& d_output, Gradient* grad,
+                BackwardOptions options = {}) const noexcept {
+    ws.template delta<kLayers - 1>() = d_output;
+    backward_layer<Batch, kLayers - 1>(ws, grad, options);
+  }
+
+ private:
+  template <int L>
+  void init_layer(Rng& rng) noexcept {
+    const float bound = 1.0f / std::sqrt(static_cast<float>(kIn<L>));
+    auto w = weight<L>();
+    for (int r = 0; r < kOut<L>; ++r)
+      for (int c = 0; c < kIn<L>; ++c) w(r, c) = static_cast<T>(rng.uniform(-bound, bound));
+    auto b = bias<L>();
+    for (int r = 0; r < kOut<L>; ++r) b(r) = static_cast<T>(rng.uniform(-bound, bound));
+    if constexpr (L + 1 < kLayers) init_layer<L + 1>(rng);
+  }
+
+  // The input of layer L: the network input or the previous layer's output.
+  template <int L, int Batch>
+  static auto layer_input(const Workspace<Batch>& ws) noexcept {
+    if constexpr (L == 0) {
+      return ws.input();
+    } else {
+      return ws.template activation<L - 1>();
+    }
+  }
+
+  template <int Batch, int L>
+  void forward_layer(Workspace<Batch>& ws) const noexcept {
+    auto y = ws.template activation<L>();
+    y.noalias() = weight<L>() * layer_input<L>(ws);
+    y.colwise() += bias<L>();
+    activate_in_place<kActivation<L>>(y);
+    if constexpr (L + 1 < kLayers) forward_layer<Batch, L + 1>(ws);
+  }
+
+  // On entry ws.delta<L>() holds dLoss/d(output of layer L).
+  template <int Batch, int L>
+  void backward_layer(Workspace<Batch>& ws, Gradient* grad,
+                      const BackwardOptions& options) const noexcept {
+    auto dz = ws.template delta<L>();
+    multiply_by_derivative<kActivation<L>>(dz, ws.template activation<L>());
+    if (grad != nullptr) {
+      auto gw = grad->template weight<L>();
+      auto gb = grad->template bias<L>();
+      const auto x = layer_input<L>(ws);
+      if (options.accumulate) {
+        gw.noalias() += dz * x.transpose();
+        gb += dz.rowwise().sum();
+      } else {
+        gw.noalias() = dz * x.transpose();
+        gb = dz.rowwise().sum();
+      }
+    }
+    if constexpr (L > 0) {
+      ws.template delta<L - 1>().noalias() = weight<L>().transpose() * dz;
+      backward_layer<Batch, L - 1>(ws, grad, options);
+    } else {
+      if (options.input_gradient) {
+        ws.input_gradient_mut().noalias() = weight<0>().transpose() * dz;
+      }
+    }
+  }
+
+  Buffer params_;
+};
+
+}  // namespace ccge::nn

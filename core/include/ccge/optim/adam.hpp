@@ -1,0 +1,154 @@
+// Adam and AdamW over a flat parameter vector of compile-time length, matching
+// torch.optim.Adam / AdamW (including AMSGrad) update for update:
+//   t += 1
+//   Adam:  g += weight_decay * p               (L2 penalty, coupled)
+//   AdamW: p *= 1 - lr * weight_decay           (decoupled weight decay)
+//   m = b1 m + (1 - b1) g ;  v = b2 v + (1 - b2) g^2 ;  AMSGrad: v_max = max(v_max, v)
+//   p -= lr / (1 - b1^t) * m / (sqrt(v or v_max) / sqrt(1 - b2^t) + eps)
+//
+// step() first checks the gradient: if any element is non-finite the step is skipped, the
+// parameters and moments are left untouched and rejected_steps() counts it. Optional
+// gradient-norm clipping (PyTorch clip_grad_norm_) happens in the same pass.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+#include "ccge/eigen.hpp"
+#include "ccge/optim/vector_ops.hpp"
+
+namespace ccge::optim {
+
+enum class WeightDecay : std::uint8_t { Coupled, Decoupled };  // Adam, AdamW
+
+struct AdamConfig {
+  float lr = 1e-3f;
+  float beta1 = 0.9f;
+  float beta2 = 0.999f;
+  float eps = 1e-8f;
+  float weight_decay = 0.0f;
+  WeightDecay decay = WeightDecay::Decoupled;
+  float max_grad_norm = 0.0f;  // <= 0: no clipping
+
+  static constexpr AdamConfig adam(float lr_, float weight_decay_ = 0.0f) noexcept {
+    AdamConfig c;
+    c.lr = lr_;
+    c.weight_decay = weight_decay_;
+    c.decay = WeightDecay::Coupled;
+    return c;
+  }
+  // PyTorch's AdamW default weight decay is 0.01.
+  static constexpr AdamConfig adamw(float lr_, float weight_decay_ = 0.01f) noexcept {
+    AdamConfig c;
+    c.lr = lr_;
+    c.weight_decay = weight_decay_;
+    c.decay = WeightDecay::Decoupled;
+    return c;
+  }
+
+  // Start-up validation: false for values no optimizer should run with.
+  constexpr bool valid() const noexcept {
+    return lr > 0.0f && lr < 1e3f && beta1 >= 0.0f && beta1 < 1.0f && beta2 >= 0.0f &&
+           beta2 < 1.0f && eps > 0.0f && weight_decay >= 0.0f && max_grad_norm >= 0.0f;
+  }
+};
+
+enum class StepStatus : std::uint8_t { Applied, RejectedNonFinite, InvalidConfig };
+
+template <typename T, int N, bool AmsGrad = false>
+class Adam {
+  static_assert(N > 0, "optimizer needs at least one parameter");
+
+ public:
+  static constexpr int kSize = N;
+  static constexpr bool kAmsGrad = AmsGrad;
+
+  explicit Adam(const AdamConfig& config = {}) noexcept : config_(config) {}
+
+  const AdamConfig& config() const noexcept { return config_; }
+  void set_config(const AdamConfig& config) noexcept { config_ = config; }
+  void set_lr(float lr) noexcept { config_.lr = lr; }
+
+  std::uint32_t steps() const noexcept { return t_; }
+  std::uint32_t rejected_steps() const noexcept { return rejected_; }
+  T last_grad_norm() const noexcept { return last_grad_norm_; }
+
+  // Zero the moments and the step counter (the configuration stays).
+  void reset() noexcept {
+    FlatMap<T, N>(m_).setZero();
+    FlatMap<T, N>(v_).setZero();
+    if constexpr (AmsGrad) FlatMap<T, N>(v_max_).setZero();
+    t_ = 0;
+    beta1_pow_ = T(1);
+    beta2_pow_ = T(1);
+  }
+
+  // One update of params from grads (grads may be scaled in place by clipping).
+  StepStatus step(T* params, T* grads) noexcept {
+    if (!config_.valid()) return StepStatus::InvalidConfig;
+    // A non-finite norm means a non-finite element (or an overflow): clipping leaves such a
+    // gradient alone and the step is refused before anything is written.
+    const T norm = clip_grad_norm<N>(grads, static_cast<T>(config_.max_grad_norm));
+    last_grad_norm_ = norm;
+    if (!std::isfinite(norm)) {
+      ++rejected_;
+      return StepStatus::RejectedNonFinite;
+    }
+
+    ++t_;
+    beta1_pow_ *= static_cast<T>(config_.beta1);
+    beta2_pow_ *= static_cast<T>(config_.beta2);
+    const T lr = static_cast<T>(config_.lr);
+    const T b1 = static_cast<T>(config_.beta1);
+    const T b2 = static_cast<T>(config_.beta2);
+    const T eps = static_cast<T>(config_.eps);
+    const T wd = static_cast<T>(config_.weight_decay);
+    const T step_size = lr / (T(1) - beta1_pow_);
+    const T inv_sqrt_bc2 = T(1) / std::sqrt(T(1) - beta2_pow_);
+
+    FlatMap<T, N> p(params);
+    FlatMap<T, N> m(m_);
+    FlatMap<T, N> v(v_);
+    ConstFlatMap<T, N> g(grads);
+    if (config_.decay == WeightDecay::Coupled && wd != T(0)) {
+      // Adam's L2 penalty enters the moments: work on g + wd * p.
+      m = b1 * m + (T(1) - b1) * (g + wd * p);
+      v = b2 * v + (T(1) - b2) * (g + wd * p).square();
+    } else {
+      if (wd != T(0)) p *= T(1) - lr * wd;
+      m = b1 * m + (T(1) - b1) * g;
+      v = b2 * v + (T(1) - b2) * g.square();
+    }
+    if constexpr (AmsGrad) {
+      FlatMap<T, N> v_max(v_max_);
+      v_max = v_max.max(v);
+      p -= step_size * m / (v_max.sqrt() * inv_sqrt_bc2 + eps);
+    } else {
+      p -= step_size * m / (v.sqrt() * inv_sqrt_bc2 + eps);
+    }
+    return StepStatus::Applied;
+  }
+
+  // Moments, for checkpointing.
+  T* first_moment() noexcept { return m_; }
+  T* second_moment() noexcept { return v_; }
+
+ private:
+  static constexpr int kMaxSize = AmsGrad ? N : 1;
+
+  AdamConfig config_;
+  std::uint32_t t_ = 0;
+  std::uint32_t rejected_ = 0;
+  T beta1_pow_ = T(1);
+  T beta2_pow_ = T(1);
+  T last_grad_norm_ = T(0);
+  alignas(64) T m_[N] = {};
+  alignas(64) T v_[N] = {};
+  alignas(64) T v_max_[kMaxSize] = {};
+};
+
+// An optimizer sized for a network (or any type with Scalar and kParams).
+template <typename Net, bool AmsGrad = false>
+using AdamFor = Adam<typename Net::Scalar, Net::kParams, AmsGrad>;
+
+}  // namespace ccge::optim

@@ -1,0 +1,1 @@
+# host platform: the ccge command-line tool

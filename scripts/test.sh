@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Sets up, builds and runs every test: host Release, host ASan+UBSan, and the firmware tests
+# for Cortex-M7 and Cortex-M4 under QEMU. Also checks formatting. Exits non-zero on any
+# failure. Usage: scripts/test.sh [preset...]   (default: all of them)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+bash scripts/setup.sh
+
+presets=("$@")
+if [ ${#presets[@]} -eq 0 ]; then presets=(release asan cortex-m7 cortex-m4); fi
+
+bash scripts/check-format.sh
+
+for p in "${presets[@]}"; do
+  echo "=== $p: configure, build, test"
+  cmake --preset "$p" >/dev/null
+  cmake --build --preset "$p" -j "$(nproc)"
+  ctest --preset "$p" -j "$(nproc)"
+done
+echo "=== all tests passed: ${presets[*]}"

@@ -19,8 +19,8 @@ using ccge::bench::machine_peak;
 
 void set_flop_counters(benchmark::State& state, double flop_per_iteration) {
   const double peak = machine_peak().gflops;
-  state.counters["gflops"] = benchmark::Counter(flop_per_iteration * 1e-9,
-                                                benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["gflops"] =
+      benchmark::Counter(flop_per_iteration * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["peak_gflops"] = peak;
   state.counters["floor_us"] = flop_per_iteration / (peak * 1e9) * 1e6;
 }

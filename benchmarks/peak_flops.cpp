@@ -33,7 +33,9 @@ __attribute__((target("avx512f"))) double fma_avx512(std::int64_t n) {
   }
   __m512 s = acc[0];
   for (int i = 1; i < 12; ++i) s = _mm512_add_ps(s, acc[i]);
-  volatile float sink = _mm512_reduce_add_ps(s);
+  alignas(64) float out[16];
+  _mm512_store_ps(out, s);
+  volatile float sink = out[0];
   (void)sink;
   return static_cast<double>(n) * 12 * 16 * 2;
 }

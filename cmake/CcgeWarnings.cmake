@@ -2,7 +2,9 @@
 set(CCGE_WARNING_FLAGS
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wcast-align
   -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion -Wformat=2
-  -Wimplicit-fallthrough)
+  -Wimplicit-fallthrough
+  # GCC 12 false positive inside Eigen 3.4's row-major GEMV tail loop (tiny fixed sizes).
+  -Wno-aggressive-loop-optimizations)
 if(CCGE_WERROR)
   list(APPEND CCGE_WARNING_FLAGS -Werror)
 endif()

@@ -1,0 +1,41 @@
+# Firmware tests, run under QEMU by ctest (see ccge_add_firmware in ../CMakeLists.txt).
+# A firmware test passes when main() returns 0 (or, with EXPECT_EXIT, the given status).
+
+# Harness self-tests.
+ccge_add_firmware(fw_smoke SOURCES fw_smoke.cpp TEST)
+ccge_add_firmware(fw_exit_code SOURCES fw_exit_code.c TEST)
+set_tests_properties(fw_exit_code PROPERTIES WILL_FAIL TRUE)
+ccge_add_firmware(fw_instr_count SOURCES fw_instr_count.c TEST)
+ccge_add_firmware(fw_no_heap SOURCES fw_no_heap.cpp TEST)
+ccge_add_firmware(fw_assert SOURCES fw_assert.cpp EXPECT_EXIT 100)  # CCGE_FW_EXIT_ASSERT
+ccge_add_firmware(fw_fault_udf SOURCES fw_fault.c EXPECT_EXIT 105)  # CCGE_FW_EXIT_USAGEFAULT
+target_compile_definitions(fw_fault_udf PRIVATE FW_FAULT=1)
+ccge_add_firmware(fw_fault_div0 SOURCES fw_fault.c EXPECT_EXIT 105)
+target_compile_definitions(fw_fault_div0 PRIVATE FW_FAULT=2)
+ccge_add_firmware(fw_abort SOURCES fw_fault.c EXPECT_EXIT 107)      # CCGE_FW_EXIT_ABORT
+target_compile_definitions(fw_abort PRIVATE FW_FAULT=3)
+
+# Core library tests (ccge::core on the target) go below, e.g.
+#   ccge_add_firmware(fw_core_mlp SOURCES fw_core_mlp.cpp TEST LINK ccge::core)
+
+# --- Core on the target ---------------------------------------------------------------
+# Golden test: the host runs golden/mlp_golden_case.hpp (built with the host compiler at build
+# time) and writes the expected values; the firmware runs the same case and compares.
+find_program(CCGE_HOST_CXX NAMES g++ c++ REQUIRED DOC "host C++ compiler for the golden values")
+get_target_property(_eigen_include Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+set(_golden_dir ${CMAKE_CURRENT_SOURCE_DIR}/../golden)
+file(GLOB_RECURSE _core_headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/core/include/*.hpp)
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/golden_values.hpp
+  COMMAND ${CCGE_HOST_CXX} -std=c++20 -O2 -I${PROJECT_SOURCE_DIR}/core/include
+          -isystem ${_eigen_include} ${_golden_dir}/gen_golden.cpp
+          -o ${CMAKE_CURRENT_BINARY_DIR}/gen_golden_host
+  COMMAND ${CMAKE_CURRENT_BINARY_DIR}/gen_golden_host ${CMAKE_CURRENT_BINARY_DIR}/golden_values.hpp
+  DEPENDS ${_golden_dir}/gen_golden.cpp ${_golden_dir}/mlp_golden_case.hpp ${_core_headers}
+  COMMENT "Computing golden values on the host"
+  VERBATIM)
+
+ccge_add_firmware(fw_mlp_golden
+  SOURCES ${_golden_dir}/fw_mlp_golden.cpp ${CMAKE_CURRENT_BINARY_DIR}/golden_values.hpp
+  TEST LINK ccge::core)
+target_include_directories(fw_mlp_golden PRIVATE ${_golden_dir} ${CMAKE_CURRENT_BINARY_DIR})

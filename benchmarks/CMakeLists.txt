@@ -1,7 +1,12 @@
 find_package(benchmark REQUIRED)
 
 add_library(ccge_bench_support STATIC peak_flops.cpp)
-set_source_files_properties(peak_flops.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# The calibration kernels pick their ISA with target attributes. Their own flags keep the
+# compiler from rewriting them: no contraction of the SSE multiply-add, and no -O3/-march=native
+# SLP vectorisation merging the 256-bit chains into 512-bit ones (which measured 45 instead of
+# ~100 GFLOP/s here).
+set_source_files_properties(peak_flops.cpp PROPERTIES COMPILE_OPTIONS
+  "-O2;-march=x86-64;-mtune=generic;-fno-tree-slp-vectorize;-fno-tree-loop-vectorize;-ffp-contract=off")
 target_include_directories(ccge_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ccge_bench_support PUBLIC benchmark::benchmark)
 ccge_target_warnings(ccge_bench_support)

@@ -75,12 +75,13 @@ TEST(Mlp, BatchEqualsSamplesOneByOne) {
   }
 }
 
-TEST(Mlp, WeightsAreRowMajorInTheFlatArray) {
+TEST(Mlp, WeightsAreColumnMajorInTheFlatArray) {
   ccge::nn::Mlp<float, 3, 2, ccge::nn::Identity> net;
   auto w = net.weight<0>();
-  w << 1, 2, 3, 4, 5, 6;
+  w << 1, 2, 3, 4, 5, 6;  // row by row: w(0, *) = 1 2 3, w(1, *) = 4 5 6
   const float* p = net.data() + decltype(net)::weight_offset(0);
-  for (int i = 0; i < 6; ++i) EXPECT_EQ(p[i], float(i + 1));
+  const float column_major[6] = {1, 4, 2, 5, 3, 6};
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(p[i], column_major[i]);
 }
 
 TEST(Mlp, AccumulateAddsToGradient) {

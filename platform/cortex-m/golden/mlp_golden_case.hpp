@@ -13,6 +13,9 @@
 namespace ccge::golden {
 
 using Net = nn::Mlp<float, 20, 64, 64, 8, nn::ReLU>;
+// Widths that reach every path of the batch-1 kernel: In % 4 != 0, 16- and 8-row blocks with
+// column skips, and an output width (3) that falls back to Eigen.
+using OddNet = nn::Mlp<float, 7, 24, 16, 3, nn::Tanh>;
 inline constexpr int kBatch = 4;
 inline constexpr std::uint64_t kSeed = 20261214;
 
@@ -24,12 +27,13 @@ enum Section : std::uint8_t {
   kInputGradient = 4,  // dLoss/dInput, batch 4
   kParamGradient = 5,  // every parameter gradient
   kAdamParams = 6,     // every parameter after one AdamW (AMSGrad) step
-  kSectionCount = 7,
+  kForwardOdd = 7,     // batch-1 output of OddNet (the Cortex-M kernel's tail paths)
+  kSectionCount = 8,
 };
 
 inline constexpr const char* kSectionNames[kSectionCount] = {
-    "rng_bits",   "rng_normal", "forward_b1",  "forward_b4",
-    "input_grad", "param_grad", "adamw_params"};
+    "rng_bits",   "rng_normal", "forward_b1",   "forward_b4",
+    "input_grad", "param_grad", "adamw_params", "forward_b1_odd"};
 
 inline constexpr bool section_is_exact(std::uint8_t s) { return s <= kRngNormal; }
 
@@ -39,6 +43,8 @@ struct Case {
   Net::Workspace<1> ws1;
   Net::Workspace<kBatch> ws;
   optim::AdamFor<Net, true> opt{optim::AdamConfig::adamw(1e-3f)};
+  OddNet odd;
+  OddNet::Workspace<1> odd_ws;
 };
 
 // Calls sink(section, value) for every value, in a fixed order.
@@ -75,6 +81,13 @@ void run_case(Case& c, Sink&& sink) {
 
   c.opt.step(c.net.data(), c.grad.data());
   for (int i = 0; i < Net::kParams; ++i) sink(kAdamParams, c.net.data()[i]);
+
+  c.odd.init(rng);
+  for (int trial = 0; trial < 4; ++trial) {
+    for (int i = 0; i < OddNet::kInputs; ++i) c.odd_ws.input()(i) = rng.uniform(-2.0f, 2.0f);
+    c.odd.forward(c.odd_ws);
+    for (int i = 0; i < OddNet::kOutputs; ++i) sink(kForwardOdd, c.odd_ws.output()(i));
+  }
 }
 
 }  // namespace ccge::golden

@@ -39,3 +39,8 @@ ccge_add_firmware(fw_mlp_golden
   SOURCES ${_golden_dir}/fw_mlp_golden.cpp ${CMAKE_CURRENT_BINARY_DIR}/golden_values.hpp
   TEST LINK ccge::core)
 target_include_directories(fw_mlp_golden PRIVATE ${_golden_dir} ${CMAKE_CURRENT_BINARY_DIR})
+
+# Firmware benchmark (instruction counts per multiply-accumulate); registered as a test so
+# that it keeps running, and its output is the figure docs/firmware.md quotes.
+ccge_add_firmware(fw_bench_mlp SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../bench/fw_bench_mlp.cpp
+  TEST LINK ccge::core)

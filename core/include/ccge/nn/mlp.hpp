@@ -9,7 +9,9 @@
 // Memory: the parameters are one flat, 64-byte aligned array inside the Mlp (each weight
 // matrix and bias vector starts on a 16-element boundary; the padding stays zero), so that
 // optimizers, Polyak averaging, clipping and serialisation work on a single vector. Weights
-// are stored row-major (out x in, the PyTorch layout). Activations, deltas and the input
+// are stored column-major (out x in; serialisation writes PyTorch's row-major order): a
+// batch-1 forward pass is then a sum of weight columns scaled by the inputs, which vectorises
+// on x86 and keeps a block of outputs in registers on Cortex-M. Activations, deltas and the input
 // gradient live in a caller-owned Workspace<Batch>, so one network serves several batch
 // sizes without copies; parameter gradients live in a caller-owned Gradient. Nothing here
 // allocates; large instances belong in static storage or an arena, never on the stack.
@@ -24,6 +26,7 @@
 
 #include "ccge/eigen.hpp"
 #include "ccge/nn/activation.hpp"
+#include "ccge/nn/kernels_cortex_m.hpp"
 #include "ccge/rng.hpp"
 
 namespace ccge::nn {
@@ -133,7 +136,7 @@ class Mlp {
   template <int L>
   using WeightMatrix =
       Eigen::Matrix<T, kOut<L>, kIn<L>,
-                    (kIn<L> == 1 && kOut<L> != 1) ? Eigen::ColMajor : Eigen::RowMajor>;
+                    (kOut<L> == 1 && kIn<L> != 1) ? Eigen::RowMajor : Eigen::ColMajor>;
   template <int L>
   using BiasVector = Eigen::Matrix<T, kOut<L>, 1>;
   template <int Rows, int Batch>
@@ -321,8 +324,14 @@ class Mlp {
   template <int Batch, int L>
   void forward_layer(Workspace<Batch>& ws) const noexcept {
     auto y = ws.template activation<L>();
-    y.noalias() = weight<L>() * layer_input<L>(ws);
-    y.colwise() += bias<L>();
+    if constexpr (Batch == 1 && std::is_same_v<T, float> && kernels::kHasMatvecKernel &&
+                  kOut<L> % 8 == 0) {
+      kernels::matvec_bias<kOut<L>, kIn<L>>(weight<L>().data(), bias<L>().data(),
+                                            layer_input<L>(ws).data(), y.data());
+    } else {
+      y.noalias() = weight<L>() * layer_input<L>(ws);
+      y.colwise() += bias<L>();
+    }
     activate_in_place<kActivation<L>>(y);
     if constexpr (L + 1 < kLayers) forward_layer<Batch, L + 1>(ws);
   }

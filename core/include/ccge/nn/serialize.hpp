@@ -61,14 +61,16 @@ constexpr std::size_t net_header_size(std::uint32_t layers) noexcept {
   return sizeof(kNetMagic) + 4 * (5 + (layers + 1) + 3);
 }
 
-// Visits the logical parameters of every layer in serialised order.
+// Visits every logical parameter in serialised order: per layer the weights row by row
+// (PyTorch's order, whatever the in-memory layout), then the bias.
 template <int L = 0, typename Net, typename F>
-void for_each_parameter_block(Net& net, F&& f) noexcept {
+void for_each_parameter(Net& net, F&& f) noexcept {
   auto w = net.template weight<L>();
   auto b = net.template bias<L>();
-  f(w.data(), static_cast<std::size_t>(w.size()));  // row-major storage: already in order
-  f(b.data(), static_cast<std::size_t>(b.size()));
-  if constexpr (L + 1 < Net::kLayers) for_each_parameter_block<L + 1>(net, f);
+  for (int r = 0; r < w.rows(); ++r)
+    for (int c = 0; c < w.cols(); ++c) f(w.coeffRef(r, c));
+  for (int r = 0; r < b.size(); ++r) f(b.coeffRef(r));
+  if constexpr (L + 1 < Net::kLayers) for_each_parameter<L + 1>(net, f);
 }
 
 }  // namespace detail
@@ -88,8 +90,7 @@ std::size_t save(const Net& net, std::uint8_t* out, std::size_t capacity) noexce
 
   // Payload first (its CRC goes into the header).
   ByteWriter payload(out + kHeader, capacity - kHeader);
-  detail::for_each_parameter_block(
-      net, [&](const auto* p, std::size_t n) { payload.put_bytes(p, n * sizeof(*p)); });
+  detail::for_each_parameter(net, [&](const auto& value) { payload.put(value); });
   const std::uint32_t payload_crc = crc32(out + kHeader, payload.size());
 
   ByteWriter header(out, kHeader);
@@ -160,8 +161,7 @@ LoadError load(Net& net, const std::uint8_t* in, std::size_t size) noexcept {
 
   // Everything checked: copy.
   ByteReader p(payload, payload_size);
-  detail::for_each_parameter_block(net,
-                                   [&](T* dst, std::size_t n) { p.get_bytes(dst, n * sizeof(T)); });
+  detail::for_each_parameter(net, [&](T& value) { p.get(value); });
   return LoadError::Ok;
 }
 

@@ -32,9 +32,9 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
 else()
   if(CCGE_NATIVE)
     add_compile_options(-march=native)
-    # GCC 12 false positive in its own avx512fintrin.h (_mm512_undefined_*, GCC PR105593),
+    # GCC 12 false positives in its own avx512fintrin.h (_mm512_undefined_*, GCC PR105593),
     # reached through Eigen's AVX-512 kernels.
-    add_compile_options(-Wno-maybe-uninitialized)
+    add_compile_options(-Wno-maybe-uninitialized -Wno-uninitialized)
   endif()
   if(CCGE_SANITIZE)
     add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)

@@ -26,7 +26,7 @@
 
 #include "ccge/eigen.hpp"
 #include "ccge/nn/activation.hpp"
-#include "ccge/nn/kernels_cortex_m.hpp"
+#include "ccge/nn/kernels/matvec.hpp"
 #include "ccge/rng.hpp"
 
 namespace ccge::nn {
@@ -324,13 +324,13 @@ class Mlp {
   template <int Batch, int L>
   void forward_layer(Workspace<Batch>& ws) const noexcept {
     auto y = ws.template activation<L>();
-    if constexpr (Batch == 1 && std::is_same_v<T, float> && kernels::kHasMatvecKernel &&
-                  kOut<L> % 8 == 0) {
-      kernels::matvec_bias<kOut<L>, kIn<L>>(weight<L>().data(), bias<L>().data(),
-                                            layer_input<L>(ws).data(), y.data());
+    if constexpr (Batch == 1) {
+      kernels::matvec_bias<T, kOut<L>, kIn<L>>(weight<L>().data(), bias<L>().data(),
+                                               layer_input<L>(ws).data(), y.data());
     } else {
-      y.noalias() = weight<L>() * layer_input<L>(ws);
-      y.colwise() += bias<L>();
+      // Start from the bias: the product accumulates into y, which saves a pass over it.
+      y = bias<L>().template replicate<1, Batch>();
+      y.noalias() += weight<L>() * layer_input<L>(ws);
     }
     activate_in_place<kActivation<L>>(y);
     if constexpr (L + 1 < kLayers) forward_layer<Batch, L + 1>(ws);

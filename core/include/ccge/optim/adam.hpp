@@ -103,29 +103,18 @@ class Adam {
     const T b2 = static_cast<T>(config_.beta2);
     const T eps = static_cast<T>(config_.eps);
     const T wd = static_cast<T>(config_.weight_decay);
+    const bool coupled = config_.decay == WeightDecay::Coupled;
+    const T l2 = coupled ? wd : T(0);                 // Adam: g += wd * p
+    const T decay = coupled ? T(1) : T(1) - lr * wd;  // AdamW: p *= 1 - lr * wd
     const T step_size = lr / (T(1) - beta1_pow_);
     const T inv_sqrt_bc2 = T(1) / std::sqrt(T(1) - beta2_pow_);
 
-    FlatMap<T, N> p(params);
-    FlatMap<T, N> m(m_);
-    FlatMap<T, N> v(v_);
-    ConstFlatMap<T, N> g(grads);
-    if (config_.decay == WeightDecay::Coupled && wd != T(0)) {
-      // Adam's L2 penalty enters the moments: work on g + wd * p.
-      m = b1 * m + (T(1) - b1) * (g + wd * p);
-      v = b2 * v + (T(1) - b2) * (g + wd * p).square();
-    } else {
-      if (wd != T(0)) p *= T(1) - lr * wd;
-      m = b1 * m + (T(1) - b1) * g;
-      v = b2 * v + (T(1) - b2) * g.square();
-    }
-    if constexpr (AmsGrad) {
-      FlatMap<T, N> v_max(v_max_);
-      v_max = v_max.max(v);
-      p -= step_size * m / (v_max.sqrt() * inv_sqrt_bc2 + eps);
-    } else {
-      p -= step_size * m / (v.sqrt() * inv_sqrt_bc2 + eps);
-    }
+    // One pass in chunks of 16 elements (a cache line of floats) instead of one pass per
+    // statement: the update is memory-bound, and Eigen's vectorised sqrt and division stay.
+    const Coefficients k{b1, b2, eps, l2, decay, step_size, inv_sqrt_bc2};
+    int i = 0;
+    for (; i + kChunk <= N; i += kChunk) update_chunk<kChunk>(i, params, grads, k);
+    for (; i < N; ++i) update_chunk<1>(i, params, grads, k);
     return StepStatus::Applied;
   }
 
@@ -135,6 +124,28 @@ class Adam {
 
  private:
   static constexpr int kMaxSize = AmsGrad ? N : 1;
+  static constexpr int kChunk = 16;
+
+  struct Coefficients {
+    T b1, b2, eps, l2, decay, step_size, inv_sqrt_bc2;
+  };
+
+  template <int C>
+  void update_chunk(int i, T* params, const T* grads, const Coefficients& k) noexcept {
+    using Chunk = Eigen::Map<Eigen::Array<T, C, 1>>;
+    using ConstChunk = Eigen::Map<const Eigen::Array<T, C, 1>>;
+    Chunk p(params + i), m(m_ + i), v(v_ + i);
+    const Eigen::Array<T, C, 1> g = ConstChunk(grads + i) + k.l2 * p;
+    m = k.b1 * m + (T(1) - k.b1) * g;
+    v = k.b2 * v + (T(1) - k.b2) * g.square();
+    if constexpr (AmsGrad) {
+      Chunk v_max(v_max_ + i);
+      v_max = v_max.max(v);
+      p = k.decay * p - k.step_size * m / (v_max.sqrt() * k.inv_sqrt_bc2 + k.eps);
+    } else {
+      p = k.decay * p - k.step_size * m / (v.sqrt() * k.inv_sqrt_bc2 + k.eps);
+    }
+  }
 
   AdamConfig config_;
   std::uint32_t t_ = 0;

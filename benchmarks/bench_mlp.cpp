@@ -7,6 +7,7 @@
 // counted as FLOP (it is timed, though).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <memory>
 
 #include "ccge/nn/mlp.hpp"
@@ -17,10 +18,16 @@ namespace {
 
 using ccge::bench::machine_peak;
 
+// The peak is measured again right after each benchmark (clock speeds drift on shared
+// machines), and the larger of that and the start-up figure is the reference: a
+// conservative percentage.
 void set_flop_counters(benchmark::State& state, double flop_per_iteration) {
-  const double peak = machine_peak().gflops;
+  const double peak = std::max(machine_peak().gflops, ccge::bench::measure_peak_flops(0.1).gflops);
   state.counters["gflops"] =
       benchmark::Counter(flop_per_iteration * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  // pct_peak = gflops / peak * 100, as a rate so that Google Benchmark divides by the time.
+  state.counters["pct_peak"] = benchmark::Counter(flop_per_iteration * 1e-9 / peak * 100.0,
+                                                  benchmark::Counter::kIsIterationInvariantRate);
   state.counters["peak_gflops"] = peak;
   state.counters["floor_us"] = flop_per_iteration / (peak * 1e9) * 1e6;
 }

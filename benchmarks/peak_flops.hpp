@@ -1,7 +1,10 @@
 // Calibration kernel: the single-core fp32 peak of this machine, measured in the same run as
 // the benchmarks it is compared with (the machines are shared and differ from run to run).
 //
-// Twelve independent chains of fused multiply-adds keep both FMA pipes full. Each ISA
+// Twelve independent accumulation chains (acc += a * b) keep both FMA pipes full. (An earlier
+// acc = acc * a + b form with a register barrier per iteration measured only ~75 GFLOP/s with
+// AVX-512 on this machine class, against ~200 for this form: a calibration must never
+// under-state the peak.) Each ISA
 // variant is compiled with its own target attribute and run only if the CPU has it, so the
 // figure is the machine's peak, whatever flags the rest of the binary was built with.
 #pragma once

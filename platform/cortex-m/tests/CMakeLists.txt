@@ -27,7 +27,8 @@ set(_golden_dir ${CMAKE_CURRENT_SOURCE_DIR}/../golden)
 file(GLOB_RECURSE _core_headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/core/include/*.hpp)
 add_custom_command(
   OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/golden_values.hpp
-  COMMAND ${CCGE_HOST_CXX} -std=c++20 -O2 -I${PROJECT_SOURCE_DIR}/core/include
+  COMMAND ${CCGE_HOST_CXX} -std=c++20 -O2 -Wno-aggressive-loop-optimizations
+          -I${PROJECT_SOURCE_DIR}/core/include
           -isystem ${_eigen_include} ${_golden_dir}/gen_golden.cpp
           -o ${CMAKE_CURRENT_BINARY_DIR}/gen_golden_host
   COMMAND ${CMAKE_CURRENT_BINARY_DIR}/gen_golden_host ${CMAKE_CURRENT_BINARY_DIR}/golden_values.hpp
@@ -43,4 +44,8 @@ target_include_directories(fw_mlp_golden PRIVATE ${_golden_dir} ${CMAKE_CURRENT_
 # Firmware benchmark (instruction counts per multiply-accumulate); registered as a test so
 # that it keeps running, and its output is the figure docs/firmware.md quotes.
 ccge_add_firmware(fw_bench_mlp SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../bench/fw_bench_mlp.cpp
+  TEST LINK ccge::core)
+
+# Inference-only image: its size is the figure docs/firmware.md gives for a policy.
+ccge_add_firmware(fw_policy SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../examples/fw_policy.cpp
   TEST LINK ccge::core)

@@ -2,8 +2,8 @@
 // inference. Three paths, chosen at compile time:
 //  - Cortex-M4F/M7, float, Out % 8 == 0: the hand-scheduled kernel (kernels/cortex_m.hpp);
 //  - SIMD targets (Eigen vectorises, e.g. x86 AVX2/AVX-512): a sum of weight columns scaled
-//    by the inputs, with two accumulators so that consecutive FMAs do not wait on each other
-//    (~1.3x the FLOP floor at 20-64-64-8 where Eigen's GEMV takes ~2.1x);
+//    by the inputs, with several accumulators so that consecutive FMAs do not wait on each
+//    other (docs/benchmarks.md: ~0.13 us at 20-64-64-8 where Eigen's GEMV took 0.26);
 //  - otherwise Eigen's matrix-vector product.
 #pragma once
 
@@ -21,15 +21,22 @@ inline void matvec_bias(const T* w, const T* b, const T* x, T* y) noexcept {
     cortex_m::matvec_bias<Out, In>(w, b, x, y);
   } else {
 #if defined(EIGEN_VECTORIZE)
-    Vec acc0 = Eigen::Map<const Vec>(b);
-    Vec acc1 = Vec::Zero();
+    // Independent accumulators hide the FMA latency: narrow outputs need more of them
+    // (8 outputs are one AVX register, so 8 chains; 64 outputs are already 4 zmm chains).
+    constexpr int kAcc = Out >= 64 ? 2 : (Out >= 32 ? 4 : 8);
+    Vec acc[kAcc];
+    acc[0] = Eigen::Map<const Vec>(b);
+    for (int a = 1; a < kAcc; ++a) acc[a].setZero();
     int k = 0;
-    for (; k + 1 < In; k += 2) {
-      acc0.noalias() += Eigen::Map<const Vec>(w + k * Out) * x[k];
-      acc1.noalias() += Eigen::Map<const Vec>(w + (k + 1) * Out) * x[k + 1];
+    for (; k + kAcc <= In; k += kAcc) {
+#pragma GCC unroll 8
+      for (int a = 0; a < kAcc; ++a)
+        acc[a].noalias() += Eigen::Map<const Vec>(w + (k + a) * Out) * x[k + a];
     }
-    if (k < In) acc0.noalias() += Eigen::Map<const Vec>(w + k * Out) * x[k];
-    Eigen::Map<Vec>{y} = acc0 + acc1;
+    for (; k < In; ++k) acc[0].noalias() += Eigen::Map<const Vec>(w + k * Out) * x[k];
+#pragma GCC unroll 8
+    for (int a = 1; a < kAcc; ++a) acc[0] += acc[a];
+    Eigen::Map<Vec>{y} = acc[0];
 #else
     Eigen::Map<Vec>{y}.noalias() = Eigen::Map<const Eigen::Matrix<T, Out, In> >(w) *
                                        Eigen::Map<const Eigen::Matrix<T, In, 1> >(x) +

@@ -1,0 +1,67 @@
+// The PID oracle the paper's CCGE runs used on QuadX-Waypoints
+// (../shared/reference/quadx-and-ccge.md 4), stepped at the agent rate:
+//   velocity set-point  = the next target's body-frame delta (x, y)
+//   angle command       = velocity PID (Kp 1, Ki 1, Kd 1, limit 1) on set-point - body velocity,
+//                         remapped to (roll, pitch) = (-out_y, out_x)
+//   body rates (p, q)   = angle P (Kp 3, limit 0.4 pi) on angle command - (roll, pitch); r = 0
+//   thrust              = height PID (Kp 0.3, Ki 0.5, limit 0.8) on delta_z - body v_z,
+//                         clipped to [0, 0.8]
+// The same structure holds a hover point for QuadX-Hover (its delta is observed like a target).
+// reset() at every episode start; step() every agent step whichever policy acted, so the PID
+// state follows the flight. The result is in the learner's normalised action space.
+#pragma once
+
+#include <array>
+
+#include "ccge/control/pid.hpp"
+#include "ccge/control/quadx_action.hpp"
+#include "ccge/control/quadx_observation.hpp"
+
+namespace ccge::control {
+
+struct QuadXOracleGains {
+  PidGains<2> velocity = PidGains<2>::with_limit({1.0f, 1.0f}, {1.0f, 1.0f}, {1.0f, 1.0f}, 1.0f);
+  float angle_kp = 3.0f;
+  float angle_limit = 0.4f * 3.14159265f;
+  PidGains<1> height = PidGains<1>::with_limit({0.3f}, {0.5f}, {0.0f}, 0.8f);
+};
+
+class QuadXPidOracle {
+ public:
+  explicit QuadXPidOracle(float dt, const QuadXOracleGains& gains = {}) noexcept
+      : dt_(dt), gains_(gains), velocity_(gains.velocity), height_(gains.height) {}
+
+  void reset() noexcept {
+    velocity_.reset();
+    height_.reset();
+  }
+
+  // obs: a QuadX observation (quadx_observation.hpp) whose first target is the goal.
+  QuadXAction step(const float* obs) noexcept {
+    namespace o = quadx_obs;
+    const float* delta = obs + o::kTargets;
+    const float* v = obs + o::kLinearVelocity;
+    const std::array<float, 2> vel_out = velocity_.step({delta[0] - v[0], delta[1] - v[1]}, dt_);
+    const float roll_cmd = -vel_out[1];
+    const float pitch_cmd = vel_out[0];
+    QuadXSetpoint sp;
+    sp.body_rates[0] = clip(gains_.angle_kp * (roll_cmd - obs[o::kEuler + 0]), gains_.angle_limit);
+    sp.body_rates[1] = clip(gains_.angle_kp * (pitch_cmd - obs[o::kEuler + 1]), gains_.angle_limit);
+    sp.body_rates[2] = 0.0f;
+    const float thrust = height_.step({delta[2] - v[2]}, dt_)[0];
+    sp.thrust = thrust < 0.0f ? 0.0f : (thrust > kQuadXMaxThrust ? kQuadXMaxThrust : thrust);
+    return to_normalized(sp);
+  }
+
+ private:
+  static float clip(float x, float limit) noexcept {
+    return x > limit ? limit : (x < -limit ? -limit : x);
+  }
+
+  float dt_;
+  QuadXOracleGains gains_;
+  Pid<2> velocity_;
+  Pid<1> height_;
+};
+
+}  // namespace ccge::control

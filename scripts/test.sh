@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Sets up, builds and runs every test: host Release, host ASan+UBSan, and the firmware tests
+# Sets up, builds and runs every test: host Release (portable and -march=native), host
+# ASan+UBSan, and the firmware tests
 # for Cortex-M7 and Cortex-M4 under QEMU. Also checks formatting. Exits non-zero on any
 # failure. Usage: scripts/test.sh [preset...]   (default: all of them)
 set -euo pipefail
@@ -8,7 +9,8 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 
 presets=("$@")
-if [ ${#presets[@]} -eq 0 ]; then presets=(release asan cortex-m7 cortex-m4); fi
+# release-native runs the same tests through the SIMD kernels of this machine (AVX-512 here).
+if [ ${#presets[@]} -eq 0 ]; then presets=(release release-native asan cortex-m7 cortex-m4); fi
 
 bash scripts/check-format.sh
 

@@ -26,6 +26,7 @@
 
 #include "ccge/eigen.hpp"
 #include "ccge/nn/activation.hpp"
+#include "ccge/nn/kernels/gemm_avx512.hpp"
 #include "ccge/nn/kernels/matvec.hpp"
 #include "ccge/rng.hpp"
 
@@ -224,7 +225,20 @@ class Mlp {
     static constexpr int kDeltaSize = detail::pad16(kMaxOutWidth * Batch);
     static constexpr int kDeltaOffset = activation_offset(kLayers);
     static constexpr int kInputGradOffset = kDeltaOffset + 2 * kDeltaSize;
-    static constexpr int kStorage = kInputGradOffset + detail::pad16(kInputs * Batch);
+    static constexpr int kLargestWeight = [] {
+      int m = 0;
+      for (int l = 0; l < kLayers; ++l)
+        m = width(l) * width(l + 1) > m ? width(l) * width(l + 1) : m;
+      return m;
+    }();
+    // Transposed weights for the AVX-512 input-gradient product (empty elsewhere).
+    static constexpr int kTransposeOffset = kInputGradOffset + detail::pad16(kInputs * Batch);
+    static constexpr int kTransposeSize =
+        (std::is_same_v<T, float> && kernels::avx512::kAvailable && Batch > 1)
+            ? detail::pad16(kLargestWeight)
+            : 0;
+    static constexpr int kStorage = kTransposeOffset + kTransposeSize;
+    T* transpose_scratch() noexcept { return storage_ + kTransposeOffset; }
 
     // dLoss/d(output of layer L); layers alternate between the two buffers.
     template <int L>
@@ -311,6 +325,21 @@ class Mlp {
     if constexpr (L + 1 < kLayers) init_layer<L + 1>(rng);
   }
 
+  // out(In x Batch) = W_L^T dz. With AVX-512 the kernel needs W^T column-major, so the weights
+  // are transposed into the workspace first (In x Out copies against In x Out x Batch FMAs).
+  template <int L, int Batch, typename DerivedDz>
+  void input_gradient_product(Workspace<Batch>& ws, const DerivedDz& dz, T* out) const noexcept {
+    if constexpr (std::is_same_v<T, float> && kernels::avx512::kAvailable && Batch > 1) {
+      Eigen::Map<Eigen::Matrix<T, kIn<L>, kOut<L>>, Eigen::AlignedMax> wt(ws.transpose_scratch());
+      wt = weight<L>().transpose();
+      kernels::avx512::gemm<kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>, kIn<L>, false>(
+          wt.data(), dz.data(), out);
+    } else {
+      Eigen::Map<BatchMatrix<kIn<L>, Batch>, Eigen::AlignedMax>{out}.noalias() =
+          weight<L>().transpose() * dz;
+    }
+  }
+
   // The input of layer L: the network input or the previous layer's output.
   template <int L, int Batch>
   static auto layer_input(const Workspace<Batch>& ws) noexcept {
@@ -330,7 +359,12 @@ class Mlp {
     } else {
       // Start from the bias: the product accumulates into y, which saves a pass over it.
       y = bias<L>().template replicate<1, Batch>();
-      y.noalias() += weight<L>() * layer_input<L>(ws);
+      if constexpr (std::is_same_v<T, float> && kernels::avx512::kAvailable) {
+        kernels::avx512::gemm<kOut<L>, Batch, kIn<L>, kOut<L>, 1, kIn<L>, kOut<L>, true>(
+            weight<L>().data(), layer_input<L>(ws).data(), y.data());
+      } else {
+        y.noalias() += weight<L>() * layer_input<L>(ws);
+      }
     }
     activate_in_place<kActivation<L>>(y);
     if constexpr (L + 1 < kLayers) forward_layer<Batch, L + 1>(ws);
@@ -346,21 +380,31 @@ class Mlp {
       auto gw = grad->template weight<L>();
       auto gb = grad->template bias<L>();
       const auto x = layer_input<L>(ws);
-      if (options.accumulate) {
+      if constexpr (std::is_same_v<T, float> && kernels::avx512::kAvailable) {
+        // gw(Out x In) = dz(Out x Batch) * x^T: B(k = sample, j = input) = x[j + k * In].
+        if (options.accumulate) {
+          kernels::avx512::gemm<kOut<L>, kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>, true>(
+              dz.data(), x.data(), gw.data());
+        } else {
+          kernels::avx512::gemm<kOut<L>, kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>, false>(
+              dz.data(), x.data(), gw.data());
+        }
+      } else if (options.accumulate) {
         gw.noalias() += dz * x.transpose();
-        gb += dz.rowwise().sum();
       } else {
         gw.noalias() = dz * x.transpose();
+      }
+      if (options.accumulate) {
+        gb += dz.rowwise().sum();
+      } else {
         gb = dz.rowwise().sum();
       }
     }
     if constexpr (L > 0) {
-      ws.template delta<L - 1>().noalias() = weight<L>().transpose() * dz;
+      input_gradient_product<L>(ws, dz, ws.template delta<L - 1>().data());
       backward_layer<Batch, L - 1>(ws, grad, options);
     } else {
-      if (options.input_gradient) {
-        ws.input_gradient_mut().noalias() = weight<0>().transpose() * dz;
-      }
+      if (options.input_gradient) input_gradient_product<0>(ws, dz, ws.input_gradient_mut().data());
     }
   }
 

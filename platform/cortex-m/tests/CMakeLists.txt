@@ -49,3 +49,7 @@ ccge_add_firmware(fw_bench_mlp SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../bench/fw_b
 # Inference-only image: its size is the figure docs/firmware.md gives for a policy.
 ccge_add_firmware(fw_policy SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../examples/fw_policy.cpp
   TEST LINK ccge::core)
+
+# Eigen heap use traps on the target as well (UsageFault from the trap instruction).
+ccge_add_firmware(fw_eigen_no_malloc SOURCES fw_eigen_no_malloc.cpp EXPECT_EXIT 105
+  LINK ccge::core)

@@ -48,7 +48,8 @@ inline SanitizedSetpoint to_setpoint(const QuadXAction& a) noexcept {
 // Inverse map, clipped to [-1, 1]: used by oracles that compute physical set-points.
 inline QuadXAction to_normalized(const QuadXSetpoint& s) noexcept {
   QuadXAction a{};
-  auto clip1 = [](float v) { return v > 1.0f ? 1.0f : (v < -1.0f ? -1.0f : v); };
+  // NaN (from a non-finite observation) becomes the neutral 0, like to_setpoint() does.
+  auto clip1 = [](float v) { return v > 1.0f ? 1.0f : (v < -1.0f ? -1.0f : (v == v ? v : 0.0f)); };
   for (int i = 0; i < 3; ++i) a[i] = clip1(s.body_rates[i] / kQuadXMaxRate);
   a[3] = clip1(2.0f * s.thrust / kQuadXMaxThrust - 1.0f);
   return a;

@@ -91,6 +91,12 @@ inline void gemm(const float* a, const float* b, float* c) noexcept {
 
 namespace ccge::nn::kernels::avx512 {
 inline constexpr bool kAvailable = false;
+
+// Declared so that callers can name it under `if constexpr (kAvailable)`; never instantiated.
+template <int M, int N, int K, int LDA, int BK, int BJ, int LDC, bool Accumulate>
+inline void gemm(const float*, const float*, float*) noexcept {
+  static_assert(M < 0, "no AVX-512 on this target: check kernels::avx512::kAvailable first");
 }
+}  // namespace ccge::nn::kernels::avx512
 
 #endif

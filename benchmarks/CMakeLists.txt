@@ -19,3 +19,10 @@ ccge_target_warnings(bench_core)
 # A short smoke run keeps the benchmarks working; the figures come from scripts/bench.sh.
 add_test(NAME bench_core_smoke
   COMMAND bench_core --benchmark_min_time=0.001 --benchmark_filter=Batch1)
+
+# bench_sim: physics, controller, task agent steps and the PID oracle (counter x_realtime).
+add_executable(bench_sim bench_sim.cpp)
+target_link_libraries(bench_sim PRIVATE ccge::sim benchmark::benchmark)
+ccge_target_warnings(bench_sim)
+add_test(NAME bench_sim_smoke
+  COMMAND bench_sim --benchmark_min_time=0.001 --benchmark_filter=AgentStep)

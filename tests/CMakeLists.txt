@@ -18,7 +18,20 @@ ccge_add_test(test_core
   test_mlp.cpp
   test_optim.cpp
   test_serialize.cpp
-  test_eigen_guard.cpp)
+  test_eigen_guard.cpp
+  test_kernels.cpp)
 
 # Separate binary: it replaces the global allocator to count allocations.
 ccge_add_test(test_no_alloc test_no_alloc.cpp)
+
+# Control (PID, rate controller, action map, oracle) and Pendulum: no ODE needed.
+ccge_add_test(test_control test_control.cpp test_pendulum.cpp)
+target_include_directories(test_control PRIVATE ${PROJECT_SOURCE_DIR}/sim/include)
+
+# sim: QuadX dynamics on ODE and the QuadX tasks (issue 3).
+ccge_add_test(test_sim test_quadx_physics.cpp test_quadx_tasks.cpp)
+target_link_libraries(test_sim PRIVATE ccge::sim)
+
+# Separate binary: it replaces the global allocator to count the simulator's allocations.
+ccge_add_test(test_sim_no_alloc test_sim_no_alloc.cpp)
+target_link_libraries(test_sim_no_alloc PRIVATE ccge::sim)

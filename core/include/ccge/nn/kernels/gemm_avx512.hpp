@@ -59,8 +59,7 @@ inline void gemm_panel(const float* a, const float* b, float* c, __mmask16 m0,
   for (; j0 + kNr <= N; j0 += kNr)
     gemm_block<V, kNr, K, LDA, BK, BJ, LDC, Accumulate>(a, b + j0 * BJ, c + j0 * LDC, m0, m1);
   if constexpr (N % kNr != 0)
-    gemm_block<V, N % kNr, K, LDA, BK, BJ, LDC, Accumulate>(a, b + j0 * BJ, c + j0 * LDC, m0,
-                                                            m1);
+    gemm_block<V, N % kNr, K, LDA, BK, BJ, LDC, Accumulate>(a, b + j0 * BJ, c + j0 * LDC, m0, m1);
 }
 
 constexpr __mmask16 lane_mask(int lanes) noexcept {

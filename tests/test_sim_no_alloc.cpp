@@ -1,0 +1,218 @@
+// The simulator allocates only at construction: after a warm-up (which lets ODE size its
+// per-thread stack and contact-joint arena), physics steps with ground contacts, resets and
+// task steps perform no heap allocation. The counting allocator is the one of test_no_alloc.cpp.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "ccge/control/quadx_oracle.hpp"
+#include "ccge_sim/quadx.hpp"
+#include "ccge_sim/quadx_tasks.hpp"
+
+#if defined(__SANITIZE_ADDRESS__)
+#define CCGE_COUNTING_ALLOCATOR 0  // ASan owns malloc; the Release and Debug builds count
+#else
+#define CCGE_COUNTING_ALLOCATOR 1
+#endif
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+inline void note_allocation() {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+}
+}  // namespace
+
+#if CCGE_COUNTING_ALLOCATOR
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void __libc_free(void*);
+
+void* malloc(std::size_t n) {
+  note_allocation();
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t n, std::size_t s) {
+  note_allocation();
+  return __libc_calloc(n, s);
+}
+void* realloc(void* p, std::size_t n) {
+  note_allocation();
+  return __libc_realloc(p, n);
+}
+void* aligned_alloc(std::size_t a, std::size_t n) {
+  note_allocation();
+  return __libc_memalign(a, n);
+}
+int posix_memalign(void** out, std::size_t a, std::size_t n) {
+  note_allocation();
+  *out = __libc_memalign(a, n);
+  return *out ? 0 : 12;
+}
+void free(void* p) { __libc_free(p); }
+}
+
+void* operator new(std::size_t n) {
+  note_allocation();
+  if (void* p = __libc_malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new(std::size_t n, std::align_val_t a) {
+  note_allocation();
+  if (void* p = __libc_memalign(static_cast<std::size_t>(a), n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
+void operator delete(void* p) noexcept { __libc_free(p); }
+void operator delete[](void* p) noexcept { __libc_free(p); }
+void operator delete(void* p, std::size_t) noexcept { __libc_free(p); }
+void operator delete[](void* p, std::size_t) noexcept { __libc_free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { __libc_free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { __libc_free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { __libc_free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { __libc_free(p); }
+#endif
+
+namespace {
+
+class CountAllocations {
+ public:
+  CountAllocations() {
+    g_allocations = 0;
+    g_counting = true;
+  }
+  ~CountAllocations() { g_counting = false; }
+  long count() const { return g_allocations.load(); }
+};
+
+TEST(SimAllocationCounter, SeesAllocations) {
+#if !CCGE_COUNTING_ALLOCATOR
+  GTEST_SKIP() << "allocation counting is off under AddressSanitizer";
+#else
+  {
+    CountAllocations counter;
+    auto* p = new int(3);
+    delete p;
+    EXPECT_EQ(counter.count(), 1);
+  }
+  // ODE's own mallocs (libode.so) are seen too: building a world allocates.
+  long allocations = 0;
+  {
+    CountAllocations counter;
+    ccge::sim::QuadX quad;
+    allocations = counter.count();
+  }
+  EXPECT_GT(allocations, 0);
+#endif
+}
+
+// Falls onto the ground, rests there, is reset, flies again: contacts come and go.
+[[maybe_unused]] int fly_and_crash(ccge::sim::QuadX& quad, int cycles) {
+  ccge::control::QuadXSetpoint sp;
+  int landings = 0;
+  for (int c = 0; c < cycles; ++c) {
+    ccge::sim::QuadXStartState s;
+    s.position = {0.0, 0.0, 0.3};
+    s.euler = {0.3, 0.1, 0.0};
+    (void)quad.reset(s);
+    sp.thrust = 0.0f;
+    for (int i = 0; i < 240; ++i) quad.control_step(sp);  // 2 s: lands and rests (contacts)
+    landings += quad.contact_count() > 0;
+    sp.thrust = 0.6f;
+    sp.body_rates = {0.1f, -0.2f, 0.5f};
+    for (int i = 0; i < 60; ++i) quad.control_step(sp);  // takes off again
+  }
+  return landings;
+}
+
+TEST(SimNoAllocation, PhysicsWithContactsAndResets) {
+#if !CCGE_COUNTING_ALLOCATOR
+  GTEST_SKIP() << "allocation counting is off under AddressSanitizer";
+#else
+  ccge::sim::QuadXParams p;
+  p.motor_noise = 0.02;
+  ccge::sim::QuadX quad(p);
+  fly_and_crash(quad, 2);  // warm-up
+  long allocations = 0;
+  int landings = 0;
+  {
+    CountAllocations counter;
+    landings = fly_and_crash(quad, 170);  // ~100k physics steps
+    ccge::Rng rng(3);
+    ccge::sim::QuadXRandomization r;
+    r.position = 0.1;
+    r.mass_fraction = 0.1;
+    r.wind_force = 0.01;
+    for (int i = 0; i < 100; ++i) (void)quad.reset(ccge::sim::QuadXStartState{}, r, rng);
+    allocations = counter.count();
+  }
+  EXPECT_EQ(allocations, 0);
+  EXPECT_FALSE(quad.diverged());
+  EXPECT_EQ(landings, 170);
+#endif
+}
+
+template <typename Task, typename Oracle>
+int run_episodes(Task& task, Oracle& oracle, int first_seed, int episodes) {
+  int steps = 0;
+  for (int e = 0; e < episodes; ++e) {
+    auto obs = task.reset(static_cast<std::uint64_t>(first_seed + e));
+    oracle.reset();
+    for (;;) {
+      auto a = oracle.step(obs.data());
+      if (e % 3 == 1) a[3] = -1.0f;  // some episodes crash into the ground
+      const auto r = task.step(a);
+      obs = r.observation;
+      ++steps;
+      if (r.terminated || r.truncated) break;
+    }
+  }
+  return steps;
+}
+
+TEST(SimNoAllocation, WaypointsEpisodes) {
+#if !CCGE_COUNTING_ALLOCATOR
+  GTEST_SKIP() << "allocation counting is off under AddressSanitizer";
+#else
+  ccge::sim::QuadXWaypointsConfig c;
+  c.sparse_reward = false;
+  c.randomization.position = 0.1;
+  ccge::sim::QuadXWaypoints<2> task(c);
+  ccge::control::QuadXPidOracle oracle(1.0f / 30.0f);
+  run_episodes(task, oracle, 0, 3);  // warm-up
+  long allocations = 0;
+  int steps = 0;
+  {
+    CountAllocations counter;
+    steps = run_episodes(task, oracle, 100, 20);
+    allocations = counter.count();
+  }
+  EXPECT_EQ(allocations, 0);
+  EXPECT_GT(steps, 1000);
+#endif
+}
+
+TEST(SimNoAllocation, HoverEpisodes) {
+#if !CCGE_COUNTING_ALLOCATOR
+  GTEST_SKIP() << "allocation counting is off under AddressSanitizer";
+#else
+  ccge::sim::QuadXHover task;
+  ccge::control::QuadXPidOracle oracle(1.0f / 40.0f);
+  run_episodes(task, oracle, 0, 3);  // warm-up
+  long allocations = 0;
+  {
+    CountAllocations counter;
+    run_episodes(task, oracle, 100, 10);
+    allocations = counter.count();
+  }
+  EXPECT_EQ(allocations, 0);
+#endif
+}
+
+}  // namespace

@@ -1,11 +1,14 @@
 // The simulator's cost on one core: a physics step (240 Hz), a controller step (120 Hz), one
 // agent step of QuadX-Waypoints (30 Hz, 8 physics steps) and QuadX-Hover (40 Hz, 6 physics
-// steps), and the PID oracle's step. Counter `x_realtime` = simulated seconds per wall second
-// (how many times faster than real time at that rate, one core). Target: a Waypoints agent
+// steps), Pendulum-v1, and the PID oracle's step. Counter `x_realtime` = simulated seconds per wall
+// second (how many times faster than real time at that rate, one core). Target: a Waypoints agent
 // step under 10 us.
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include "ccge/control/quadx_oracle.hpp"
+
+#include "ccge_sim/pendulum.hpp"
 #include "ccge_sim/quadx.hpp"
 #include "ccge_sim/quadx_tasks.hpp"
 
@@ -109,6 +112,23 @@ void BM_HoverAgentStep(benchmark::State& state) {
   run_task(state, task, 1.0f / 40.0f, 1.0 / 40.0);
 }
 BENCHMARK(BM_HoverAgentStep);
+
+// Pendulum-v1 (no ODE): a fixed sinusoidal torque, resets every 200 steps; 20 Hz agent rate.
+void BM_PendulumAgentStep(benchmark::State& state) {
+  ccge::sim::Pendulum task;
+  std::uint64_t seed = 0;
+  auto obs = task.reset(seed);
+  float phase = 0.0f;
+  for (auto _ : state) {
+    phase += 0.1f;
+    const auto r = task.step({std::sin(phase)});
+    obs = r.observation;
+    if (r.truncated) obs = task.reset(++seed);
+    benchmark::DoNotOptimize(obs.data());
+  }
+  set_realtime_counter(state, 0.05);
+}
+BENCHMARK(BM_PendulumAgentStep);
 
 void BM_OracleStep(benchmark::State& state) {
   ccge::sim::QuadXWaypoints<2> task;

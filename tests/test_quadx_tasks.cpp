@@ -393,9 +393,7 @@ double hover_worst_error(const ccge::control::QuadXOracleGains& gains, int skip)
 // A hover oracle with a stiffer height loop (Kp 1, Ki 4; everything else as published) holds
 // the point from the start.
 TEST(QuadXHover, PidOracleWithStifferHeightLoopHoldsTheHoverPoint) {
-  ccge::control::QuadXOracleGains gains;
-  gains.height = ccge::control::PidGains<1>::with_limit({1.0f}, {4.0f}, {0.0f}, 0.8f);
-  const double worst = hover_worst_error(gains, 0);
+  const double worst = hover_worst_error(ccge::control::QuadXOracleGains::hover(), 0);
   std::printf("hover oracle (height Kp 1, Ki 4): worst distance over 10 s: %.4f m\n", worst);
   EXPECT_LT(worst, 0.10);
 }

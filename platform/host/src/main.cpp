@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 
 #include "demo.hpp"
+#include "fly.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"ccge: Critic Confidence Guided Exploration on hardware-sized budgets"};
@@ -15,7 +16,17 @@ int main(int argc, char** argv) {
   demo_cmd->add_option("--lr", demo.lr, "AdamW learning rate")->check(CLI::Range(1e-7f, 1.0f));
   demo_cmd->add_option("--out", demo.out_dir, "output directory");
 
+  ccge::host::FlyOptions fly;
+  CLI::App* fly_cmd =
+      app.add_subcommand("fly", "fly the PID oracle on a task and write the trajectory as CSV");
+  fly_cmd->add_option("--task", fly.task, "waypoints or hover")
+      ->check(CLI::IsMember({"waypoints", "hover"}));
+  fly_cmd->add_option("--seed", fly.seed, "seed of the first episode");
+  fly_cmd->add_option("--episodes", fly.episodes, "episodes to fly")->check(CLI::Range(1, 100000));
+  fly_cmd->add_option("--out", fly.out, "output directory (trajectory.csv, targets.csv)");
+
   CLI11_PARSE(app, argc, argv);
   if (demo_cmd->parsed()) return ccge::host::run_demo(demo);
+  if (fly_cmd->parsed()) return ccge::host::run_fly(fly);
   return 0;
 }

@@ -24,6 +24,16 @@ struct QuadXOracleGains {
   float angle_kp = 3.0f;
   float angle_limit = 0.4f * 3.14159265f;
   PidGains<1> height = PidGains<1>::with_limit({0.3f}, {0.5f}, {0.0f}, 0.8f);
+
+  // The hover oracle for QuadX-Hover (stepped at 40 Hz): the same cascade with a stiffer height
+  // loop (Kp 1, Ki 4). With the waypoint gains, which have no thrust feed-forward, the vehicle
+  // sags ~33 cm while the integral builds up the hover thrust; these hold it within ~7 cm
+  // (tests/test_quadx_tasks.cpp).
+  static QuadXOracleGains hover() noexcept {
+    QuadXOracleGains g;
+    g.height = PidGains<1>::with_limit({1.0f}, {4.0f}, {0.0f}, 0.8f);
+    return g;
+  }
 };
 
 class QuadXPidOracle {

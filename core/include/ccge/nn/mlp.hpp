@@ -102,6 +102,9 @@ class Mlp {
   static constexpr Activation kActivation =
       L + 1 == kLayers ? kOutputActivation : kHiddenActivation;
 
+  // Batched products go through the AVX-512 kernel where it exists (float only), else Eigen.
+  static constexpr bool kUseAvx512Gemm = std::is_same_v<T, float> && kernels::avx512::kAvailable;
+
   // Widest layer output (sizes the backward ping-pong buffers).
   static constexpr int kMaxOutWidth = [] {
     int m = 0;
@@ -234,9 +237,7 @@ class Mlp {
     // Transposed weights for the AVX-512 input-gradient product (empty elsewhere).
     static constexpr int kTransposeOffset = kInputGradOffset + detail::pad16(kInputs * Batch);
     static constexpr int kTransposeSize =
-        (std::is_same_v<T, float> && kernels::avx512::kAvailable && Batch > 1)
-            ? detail::pad16(kLargestWeight)
-            : 0;
+        (kUseAvx512Gemm && Batch > 1) ? detail::pad16(kLargestWeight) : 0;
     static constexpr int kStorage = kTransposeOffset + kTransposeSize;
     T* transpose_scratch() noexcept { return storage_ + kTransposeOffset; }
 
@@ -329,7 +330,7 @@ class Mlp {
   // are transposed into the workspace first (In x Out copies against In x Out x Batch FMAs).
   template <int L, int Batch, typename DerivedDz>
   void input_gradient_product(Workspace<Batch>& ws, const DerivedDz& dz, T* out) const noexcept {
-    if constexpr (std::is_same_v<T, float> && kernels::avx512::kAvailable && Batch > 1) {
+    if constexpr (kUseAvx512Gemm && Batch > 1) {
       Eigen::Map<Eigen::Matrix<T, kIn<L>, kOut<L>>, Eigen::AlignedMax> wt(ws.transpose_scratch());
       wt = weight<L>().transpose();
       kernels::avx512::gemm<kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>, kIn<L>, false>(
@@ -359,7 +360,7 @@ class Mlp {
     } else {
       // Start from the bias: the product accumulates into y, which saves a pass over it.
       y = bias<L>().template replicate<1, Batch>();
-      if constexpr (std::is_same_v<T, float> && kernels::avx512::kAvailable) {
+      if constexpr (kUseAvx512Gemm) {
         kernels::avx512::gemm<kOut<L>, Batch, kIn<L>, kOut<L>, 1, kIn<L>, kOut<L>, true>(
             weight<L>().data(), layer_input<L>(ws).data(), y.data());
       } else {
@@ -380,7 +381,7 @@ class Mlp {
       auto gw = grad->template weight<L>();
       auto gb = grad->template bias<L>();
       const auto x = layer_input<L>(ws);
-      if constexpr (std::is_same_v<T, float> && kernels::avx512::kAvailable) {
+      if constexpr (kUseAvx512Gemm) {
         // gw(Out x In) = dz(Out x Batch) * x^T: B(k = sample, j = input) = x[j + k * In].
         if (options.accumulate) {
           kernels::avx512::gemm<kOut<L>, kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>, true>(

@@ -13,7 +13,7 @@ ccge_target_warnings(ccge_bench_support)
 
 # bench_core: networks and optimizers (Google Benchmark; --benchmark_format=json for JSON).
 add_executable(bench_core bench_mlp.cpp)
-target_link_libraries(bench_core PRIVATE ccge::core ccge_bench_support)
+target_link_libraries(bench_core PRIVATE ccge::core ccge::host ccge_bench_support)
 ccge_target_warnings(bench_core)
 
 # A short smoke run keeps the benchmarks working; the figures come from scripts/bench.sh.

@@ -8,10 +8,12 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <memory>
 
 #include "ccge/nn/mlp.hpp"
 #include "ccge/optim/adam.hpp"
+#include "ccge_host/fp_env.hpp"
 #include "peak_flops.hpp"
 
 namespace {
@@ -89,6 +91,10 @@ BENCHMARK(BM_MlpForwardBackwardAdamW<256, 256>)->Name("MlpTrainStep/20-256-256-8
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
+  // As every training thread does (ccge_host/fp_env.hpp): without it the Adam moments of dead
+  // units decay into subnormals and the 64-wide training step slows down ~1.6x.
+  // CCGE_BENCH_SUBNORMALS=1 keeps them, to measure that effect.
+  if (std::getenv("CCGE_BENCH_SUBNORMALS") == nullptr) ccge::host::enable_flush_to_zero();
   const auto& peak = machine_peak();
   benchmark::AddCustomContext("peak_gflops", std::to_string(peak.gflops));
   benchmark::AddCustomContext("peak_isa", peak.isa);

@@ -12,6 +12,7 @@
 #include "ccge/nn/serialize.hpp"
 #include "ccge/optim/adam.hpp"
 #include "ccge_host/file_io.hpp"
+#include "ccge_host/fp_env.hpp"
 
 namespace ccge::host {
 
@@ -58,6 +59,7 @@ int run_demo(const DemoOptions& o) {
   }
   ::mkdir(o.out_dir.c_str(), 0755);
 
+  enable_flush_to_zero();
   auto t = std::make_unique<Trainer>();  // construction: the only allocation
   t->opt.set_config(config);
   auto eval_ws = std::make_unique<Net::Workspace<1>>();

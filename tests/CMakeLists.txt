@@ -21,8 +21,8 @@ ccge_add_test(test_core
   test_eigen_guard.cpp
   test_kernels.cpp)
 
-# Separate binary: it replaces the global allocator to count allocations.
-ccge_add_test(test_no_alloc test_no_alloc.cpp)
+# Separate binaries: counting_allocator.cpp replaces the global allocator to count allocations.
+ccge_add_test(test_no_alloc test_no_alloc.cpp counting_allocator.cpp)
 
 # Control (PID, rate controller, action map, oracle) and Pendulum: no ODE needed.
 ccge_add_test(test_control test_control.cpp test_pendulum.cpp)
@@ -33,5 +33,5 @@ ccge_add_test(test_sim test_quadx_physics.cpp test_quadx_tasks.cpp)
 target_link_libraries(test_sim PRIVATE ccge::sim)
 
 # Separate binary: it replaces the global allocator to count the simulator's allocations.
-ccge_add_test(test_sim_no_alloc test_sim_no_alloc.cpp)
+ccge_add_test(test_sim_no_alloc test_sim_no_alloc.cpp counting_allocator.cpp)
 target_link_libraries(test_sim_no_alloc PRIVATE ccge::sim)

@@ -1,95 +1,18 @@
 // The simulator allocates only at construction: after a warm-up (which lets ODE size its
 // per-thread stack and contact-joint arena), physics steps with ground contacts, resets and
-// task steps perform no heap allocation. The counting allocator is the one of test_no_alloc.cpp.
+// task steps perform no heap allocation (counting_allocator.cpp counts every malloc, ODE's too).
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cstdlib>
-#include <new>
 
 #include "ccge/control/quadx_oracle.hpp"
 #include "ccge_sim/quadx.hpp"
 #include "ccge_sim/quadx_tasks.hpp"
-
-#if defined(__SANITIZE_ADDRESS__)
-#define CCGE_COUNTING_ALLOCATOR 0  // ASan owns malloc; the Release and Debug builds count
-#else
-#define CCGE_COUNTING_ALLOCATOR 1
-#endif
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-inline void note_allocation() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-}
-}  // namespace
-
-#if CCGE_COUNTING_ALLOCATOR
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void __libc_free(void*);
-
-void* malloc(std::size_t n) {
-  note_allocation();
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t n, std::size_t s) {
-  note_allocation();
-  return __libc_calloc(n, s);
-}
-void* realloc(void* p, std::size_t n) {
-  note_allocation();
-  return __libc_realloc(p, n);
-}
-void* aligned_alloc(std::size_t a, std::size_t n) {
-  note_allocation();
-  return __libc_memalign(a, n);
-}
-int posix_memalign(void** out, std::size_t a, std::size_t n) {
-  note_allocation();
-  *out = __libc_memalign(a, n);
-  return *out ? 0 : 12;
-}
-void free(void* p) { __libc_free(p); }
-}
-
-void* operator new(std::size_t n) {
-  note_allocation();
-  if (void* p = __libc_malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void* operator new(std::size_t n, std::align_val_t a) {
-  note_allocation();
-  if (void* p = __libc_memalign(static_cast<std::size_t>(a), n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
-void operator delete(void* p) noexcept { __libc_free(p); }
-void operator delete[](void* p) noexcept { __libc_free(p); }
-void operator delete(void* p, std::size_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, std::size_t) noexcept { __libc_free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { __libc_free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { __libc_free(p); }
-#endif
+#include "counting_allocator.hpp"
 
 namespace {
 
-class CountAllocations {
- public:
-  CountAllocations() {
-    g_allocations = 0;
-    g_counting = true;
-  }
-  ~CountAllocations() { g_counting = false; }
-  long count() const { return g_allocations.load(); }
-};
+using ccge::test::CountAllocations;
 
 TEST(SimAllocationCounter, SeesAllocations) {
 #if !CCGE_COUNTING_ALLOCATOR
@@ -97,7 +20,7 @@ TEST(SimAllocationCounter, SeesAllocations) {
 #else
   {
     CountAllocations counter;
-    auto* p = new int(3);
+    int* volatile p = new int(3);  // volatile: the pair must not be elided
     delete p;
     EXPECT_EQ(counter.count(), 1);
   }

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 
+#include "ccge/control/oracle.hpp"
 #include "ccge/control/pid.hpp"
 #include "ccge/control/quadx_action.hpp"
 #include "ccge/control/quadx_observation.hpp"
@@ -492,6 +493,30 @@ TEST(QuadXPidOracle, ReadsOnlyTheFirstTargetAndTheFeedbackStates) {
     for (int i = 0; i < 4; ++i) EXPECT_EQ(x[i], y[i]);
     EXPECT_EQ(x[2], 0.0f);  // yaw rate command is always 0
   }
+}
+
+}  // namespace
+
+// --- The oracle interface ---------------------------------------------------------------
+
+namespace {
+
+TEST(OracleInterface, PidOracleAndCallablesModelIt) {
+  static_assert(ccge::control::Oracle<ccge::control::QuadXPidOracle, 4>);
+  static_assert(!ccge::control::Oracle<int, 4>);
+  int calls = 0;
+  auto scripted = ccge::control::make_oracle<4>([&calls](const float* obs) {
+    ++calls;
+    return std::array<float, 4>{obs[0], -obs[0], 0.0f, 1.0f};
+  });
+  static_assert(ccge::control::Oracle<decltype(scripted), 4>);
+  const float obs[1] = {0.25f};
+  scripted.reset();
+  const std::array<float, 4> a = scripted.step(obs);
+  EXPECT_EQ(a[0], 0.25f);
+  EXPECT_EQ(a[1], -0.25f);
+  EXPECT_EQ(a[3], 1.0f);
+  EXPECT_EQ(calls, 1);
 }
 
 }  // namespace

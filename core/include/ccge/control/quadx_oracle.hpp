@@ -13,6 +13,7 @@
 
 #include <array>
 
+#include "ccge/control/oracle.hpp"
 #include "ccge/control/pid.hpp"
 #include "ccge/control/quadx_action.hpp"
 #include "ccge/control/quadx_observation.hpp"
@@ -73,5 +74,7 @@ class QuadXPidOracle {
   Pid<2> velocity_;
   Pid<1> height_;
 };
+
+static_assert(Oracle<QuadXPidOracle, kQuadXActionSize>);
 
 }  // namespace ccge::control

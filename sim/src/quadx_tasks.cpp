@@ -86,6 +86,44 @@ void QuadXTaskBase::reset_vehicle(const QuadXStartState& start, const QuadXRando
   previous_action_.fill(0.0f);
   step_count_ = 0;
   episode_over_ = false;
+  last_info_ = StepInfo{};
+  last_terminated_ = last_truncated_ = false;
+}
+
+bool QuadXTaskBase::repeat_final_step(StepInfo& info, float& reward, bool& terminated,
+                                      bool& truncated) const {
+  if (!episode_over_) return false;
+  const int clipped = info.clipped_actions, non_finite = info.non_finite_actions;
+  info = last_info_;
+  info.clipped_actions = clipped;
+  info.non_finite_actions = non_finite;
+  reward = 0.0f;
+  terminated = last_terminated_;
+  truncated = last_truncated_;
+  return true;
+}
+
+bool QuadXTaskBase::contain_divergence(StepInfo& info) {
+  if (!vehicle_.diverged()) return false;
+  vehicle_.reset(start_);
+  previous_action_.fill(0.0f);
+  info.diverged = true;
+  return true;
+}
+
+bool QuadXTaskBase::crashed_or_left_dome(StepInfo& info, double dome) const {
+  if (vehicle_.ever_contacted()) info.crashed = true;
+  if (norm3(vehicle_.state().position) > dome) info.out_of_dome = true;
+  return info.crashed || info.out_of_dome;
+}
+
+void QuadXTaskBase::end_step(const StepInfo& info, bool terminated, bool& truncated) {
+  ++step_count_;
+  if (step_count_ >= max_steps_) truncated = true;
+  episode_over_ = terminated || truncated;
+  last_info_ = info;
+  last_terminated_ = terminated;
+  last_truncated_ = truncated;
 }
 
 control::QuadXSetpoint QuadXTaskBase::begin_step(const control::QuadXAction& action,
@@ -143,8 +181,6 @@ void WaypointsEngine::reset(std::uint64_t seed, float* obs, int observed_targets
   }
   reached_ = 0;
   distance_ = distance_to_active();
-  last_info_ = StepInfo{};
-  last_terminated_ = last_truncated_ = false;
   write_observation(obs, observed_targets);
 }
 
@@ -179,14 +215,7 @@ void WaypointsEngine::step(const control::QuadXAction& action, float* obs, int o
                            float& reward, bool& terminated, bool& truncated, StepInfo& info) {
   info = StepInfo{};
   const control::QuadXSetpoint setpoint = begin_step(action, info);
-  if (episode_over_) {  // stepping past the end: nothing moves
-    const int clipped = info.clipped_actions, non_finite = info.non_finite_actions;
-    info = last_info_;
-    info.clipped_actions = clipped;
-    info.non_finite_actions = non_finite;
-    reward = 0.0f;
-    terminated = last_terminated_;
-    truncated = last_truncated_;
+  if (repeat_final_step(info, reward, terminated, truncated)) {  // past the end: nothing moves
     write_observation(obs, observed_targets);
     return;
   }
@@ -194,24 +223,15 @@ void WaypointsEngine::step(const control::QuadXAction& action, float* obs, int o
   double r = -0.1;
   for (int k = 0; k < substeps_; ++k) {
     vehicle_.control_step(setpoint);
-    if (vehicle_.diverged()) {
-      vehicle_.reset(start_);
-      previous_action_.fill(0.0f);
+    if (contain_divergence(info)) {
       distance_ = distance_to_active();
-      info.diverged = true;
       terminated = true;
       r = 0.0;
       break;
     }
     const double previous_distance = distance_;
     distance_ = distance_to_active();
-    if (vehicle_.ever_contacted()) {
-      info.crashed = true;
-      terminated = true;
-      r = -100.0;
-    }
-    if (norm3(vehicle_.state().position) > config_.flight_dome) {
-      info.out_of_dome = true;
+    if (crashed_or_left_dome(info, config_.flight_dome)) {
       terminated = true;
       r = -100.0;
     }
@@ -230,14 +250,9 @@ void WaypointsEngine::step(const control::QuadXAction& action, float* obs, int o
       }
     }
   }
-  ++step_count_;
-  if (step_count_ >= max_steps_) truncated = true;
   info.targets_reached = reached_;
   reward = static_cast<float>(r);
-  episode_over_ = terminated || truncated;
-  last_info_ = info;
-  last_terminated_ = terminated;
-  last_truncated_ = truncated;
+  end_step(info, terminated, truncated);
   write_observation(obs, observed_targets);
 }
 
@@ -250,8 +265,6 @@ HoverEngine::HoverEngine(const QuadXHoverConfig& config)
 void HoverEngine::reset(std::uint64_t seed, float* obs) {
   Rng rng(seed);
   reset_vehicle(config_.start, config_.randomization, rng);
-  last_info_ = StepInfo{};
-  last_terminated_ = last_truncated_ = false;
   write_observation(obs);
 }
 
@@ -264,14 +277,7 @@ void HoverEngine::step(const control::QuadXAction& action, float* obs, float& re
                        bool& terminated, bool& truncated, StepInfo& info) {
   info = StepInfo{};
   const control::QuadXSetpoint setpoint = begin_step(action, info);
-  if (episode_over_) {
-    const int clipped = info.clipped_actions, non_finite = info.non_finite_actions;
-    info = last_info_;
-    info.clipped_actions = clipped;
-    info.non_finite_actions = non_finite;
-    reward = 0.0f;
-    terminated = last_terminated_;
-    truncated = last_truncated_;
+  if (repeat_final_step(info, reward, terminated, truncated)) {
     write_observation(obs);
     return;
   }
@@ -279,22 +285,13 @@ void HoverEngine::step(const control::QuadXAction& action, float* obs, float& re
   double r = -0.1;
   for (int k = 0; k < substeps_; ++k) {
     vehicle_.control_step(setpoint);
-    if (vehicle_.diverged()) {
-      vehicle_.reset(start_);
-      previous_action_.fill(0.0f);
-      info.diverged = true;
+    if (contain_divergence(info)) {
       terminated = true;
       r = 0.0;
       break;
     }
     const QuadXState& s = vehicle_.state();
-    if (vehicle_.ever_contacted()) {
-      info.crashed = true;
-      terminated = true;
-      r = -100.0;
-    }
-    if (norm3(s.position) > config_.flight_dome) {
-      info.out_of_dome = true;
+    if (crashed_or_left_dome(info, config_.flight_dome)) {
       terminated = true;
       r = -100.0;
     }
@@ -305,13 +302,8 @@ void HoverEngine::step(const control::QuadXAction& action, float* obs, float& re
     const double yaw_rate = s.angular_velocity[2];
     r += 1.0 - (linear + angular) - 0.01 * yaw_rate * yaw_rate;
   }
-  ++step_count_;
-  if (step_count_ >= max_steps_) truncated = true;
   reward = static_cast<float>(r);
-  episode_over_ = terminated || truncated;
-  last_info_ = info;
-  last_terminated_ = terminated;
-  last_truncated_ = truncated;
+  end_step(info, terminated, truncated);
   write_observation(obs);
 }
 

@@ -73,6 +73,15 @@ class QuadXTaskBase {
   void write_attitude(float* obs) const;
   // Body-frame delta R^T (target - position).
   void write_delta(const std::array<double, 3>& target, float* out) const;
+  // Stepping after the episode ended: nothing moves, the final flags and info are repeated
+  // (with this step's action counts). Returns true if that is the case.
+  bool repeat_final_step(StepInfo& info, float& reward, bool& terminated, bool& truncated) const;
+  // A non-finite vehicle state: put the vehicle back at the start, flag it; true if so.
+  bool contain_divergence(StepInfo& info);
+  // Ground contact or outside the dome (flags set in info); true if either.
+  bool crashed_or_left_dome(StepInfo& info, double dome) const;
+  // Counts the step, applies the time limit and remembers the final state of an episode.
+  void end_step(const StepInfo& info, bool terminated, bool& truncated);
 
   QuadX vehicle_;
   QuadXStartState start_{};
@@ -81,6 +90,9 @@ class QuadXTaskBase {
   int max_steps_;
   int step_count_ = 0;
   bool episode_over_ = false;
+  StepInfo last_info_{};  // the final step of an episode, repeated when stepped past its end
+  bool last_terminated_ = false;
+  bool last_truncated_ = false;
 };
 
 class WaypointsEngine : public QuadXTaskBase {
@@ -105,9 +117,6 @@ class WaypointsEngine : public QuadXTaskBase {
   int num_targets_ = 0;
   int reached_ = 0;
   double distance_ = 0.0;
-  StepInfo last_info_{};
-  bool last_terminated_ = false;
-  bool last_truncated_ = false;
 };
 
 class HoverEngine : public QuadXTaskBase {
@@ -121,9 +130,6 @@ class HoverEngine : public QuadXTaskBase {
 
  private:
   QuadXHoverConfig config_;
-  StepInfo last_info_{};
-  bool last_terminated_ = false;
-  bool last_truncated_ = false;
 };
 
 }  // namespace detail

@@ -9,6 +9,7 @@
 #include "ccge/nn/serialize.hpp"
 #include "ccge/optim/adam.hpp"
 #include "ccge/optim/vector_ops.hpp"
+#include "ccge/rl/replay.hpp"
 #include "counting_allocator.hpp"
 
 namespace {
@@ -87,6 +88,31 @@ TEST(NoAllocation, Mlp20x256x256x8Batch256) {
 
 TEST(NoAllocation, TanhSoftplusDouble) {
   expect_no_allocation<ccge::nn::Mlp<double, 7, 33, 2, ccge::nn::Tanh, ccge::nn::Softplus>, 5>();
+}
+
+TEST(NoAllocation, ReplayInsertAndSample) {
+#if !CCGE_COUNTING_ALLOCATOR
+  GTEST_SKIP() << "allocation counting is off under AddressSanitizer";
+#else
+  using Store = ccge::rl::ReplayBuffer<float, 26, 4, 1000>;
+  auto store = std::make_unique<Store>();
+  auto batch = std::make_unique<Store::Sample<64> >();
+  ccge::Rng rng(2);
+  long allocations = 0;
+  {
+    CountAllocations counter;
+    Store::Observation o{};
+    Store::Action a{};
+    for (int n = 0; n < 2500; ++n) {  // wraps twice
+      o[0] = static_cast<float>(n);
+      store->insert(o, a, a, 1.0f, o, n % 7 == 0, n % 11 == 0);
+      if (n % 10 == 0) store->sample(rng, *batch);
+    }
+    allocations = counter.count();
+  }
+  EXPECT_EQ(allocations, 0);
+  EXPECT_EQ(store->size(), 1000);
+#endif
 }
 
 }  // namespace

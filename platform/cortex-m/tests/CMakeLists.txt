@@ -53,3 +53,6 @@ ccge_add_firmware(fw_policy SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../examples/fw_p
 # Eigen heap use traps on the target as well (UsageFault from the trap instruction).
 ccge_add_firmware(fw_eigen_no_malloc SOURCES fw_eigen_no_malloc.cpp EXPECT_EXIT 105
   LINK ccge::core)
+
+# The replay store compiles and behaves on the target (kilobyte-sized ring).
+ccge_add_firmware(fw_replay SOURCES fw_replay.cpp TEST LINK ccge::core)

@@ -5,7 +5,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake ninja-build git clang-format
+  build-essential cmake ninja-build pkg-config git clang-format
   libeigen3-dev libode-dev libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib binutils-arm-none-eabi
   qemu-system-arm

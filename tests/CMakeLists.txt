@@ -20,7 +20,8 @@ ccge_add_test(test_core
   test_serialize.cpp
   test_eigen_guard.cpp
   test_kernels.cpp
-  test_replay.cpp)
+  test_replay.cpp
+  test_squashed_gaussian.cpp)
 
 # Separate binaries: counting_allocator.cpp replaces the global allocator to count allocations.
 ccge_add_test(test_no_alloc test_no_alloc.cpp counting_allocator.cpp)

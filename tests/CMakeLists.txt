@@ -21,10 +21,12 @@ ccge_add_test(test_core
   test_eigen_guard.cpp
   test_kernels.cpp
   test_replay.cpp
-  test_squashed_gaussian.cpp)
+  test_squashed_gaussian.cpp
+  test_learner.cpp)
 
 # Separate binaries: counting_allocator.cpp replaces the global allocator to count allocations.
 ccge_add_test(test_no_alloc test_no_alloc.cpp counting_allocator.cpp)
+target_include_directories(test_no_alloc PRIVATE ${PROJECT_SOURCE_DIR}/sim/include)
 
 # Control (PID, rate controller, action map, oracle) and Pendulum: no ODE needed.
 ccge_add_test(test_control test_control.cpp test_pendulum.cpp)
@@ -37,3 +39,11 @@ target_link_libraries(test_sim PRIVATE ccge::sim)
 # Separate binary: it replaces the global allocator to count the simulator's allocations.
 ccge_add_test(test_sim_no_alloc test_sim_no_alloc.cpp counting_allocator.cpp)
 target_link_libraries(test_sim_no_alloc PRIVATE ccge::sim)
+
+# Learning end to end (SAC on Pendulum, CCGE vs SAC on QuadX-Hover, checkpoint-resume): a
+# minute or so in Release; label "learning".
+add_executable(test_learning test_learning.cpp)
+target_link_libraries(test_learning PRIVATE ccge::core ccge::sim ccge::host GTest::gtest GTest::gtest_main)
+ccge_target_warnings(test_learning)
+target_compile_options(test_learning PRIVATE -Wno-double-promotion)
+gtest_discover_tests(test_learning DISCOVERY_MODE PRE_TEST PROPERTIES LABELS learning)

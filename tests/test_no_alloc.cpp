@@ -4,12 +4,15 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <memory>
 
 #include "ccge/nn/mlp.hpp"
 #include "ccge/nn/serialize.hpp"
 #include "ccge/optim/adam.hpp"
 #include "ccge/optim/vector_ops.hpp"
 #include "ccge/rl/replay.hpp"
+#include "ccge/rl/training.hpp"
+#include "ccge_sim/pendulum.hpp"
 #include "counting_allocator.hpp"
 
 namespace {
@@ -112,6 +115,39 @@ TEST(NoAllocation, ReplayInsertAndSample) {
   }
   EXPECT_EQ(allocations, 0);
   EXPECT_EQ(store->size(), 1000);
+#endif
+}
+
+// SAC's whole training step on Pendulum (random warm-up, rollout, replay, update) and
+// evaluation acting, in Release too.
+TEST(NoAllocation, SacTrainingStepOnPendulum) {
+#if !CCGE_COUNTING_ALLOCATOR
+  GTEST_SKIP() << "allocation counting is off under AddressSanitizer";
+#else
+  using L = ccge::rl::Learner<float, 3, 1, 64, 64>;
+  using Loop = ccge::rl::TrainingLoop<ccge::sim::Pendulum, ccge::rl::NoOracle<1>, L, 10000>;
+  ccge::sim::Pendulum env;
+  ccge::rl::NoOracle<1> oracle;
+  ccge::rl::LearnerConfig lc;
+  lc.oracle = ccge::rl::OracleUse::Off;
+  auto learner = std::make_unique<L>(lc);
+  ccge::rl::TrainingConfig tc;
+  tc.learning_starts = 200;
+  tc.random_steps = 300;
+  auto loop = std::make_unique<Loop>(env, oracle, *learner, tc);
+  for (int i = 0; i < 250; ++i) loop->step();
+  long allocations = 0;
+  float sink = 0.0f;
+  {
+    CountAllocations counter;
+    for (int i = 0; i < 1000; ++i) loop->step();
+    const float obs[3] = {1.0f, 0.0f, 0.0f};
+    for (int i = 0; i < 100; ++i) sink += learner->act_deterministic(obs)[0];
+    allocations = counter.count();
+  }
+  EXPECT_EQ(allocations, 0);
+  EXPECT_GE(learner->stats().critic_steps, 1000u);
+  EXPECT_TRUE(std::isfinite(sink));
 #endif
 }
 

@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <memory>
 
 #include "ccge/control/quadx_oracle.hpp"
+#include "ccge/rl/training.hpp"
 #include "ccge_sim/quadx.hpp"
 #include "ccge_sim/quadx_tasks.hpp"
 #include "counting_allocator.hpp"
@@ -135,6 +137,35 @@ TEST(SimNoAllocation, HoverEpisodes) {
     allocations = counter.count();
   }
   EXPECT_EQ(allocations, 0);
+#endif
+}
+
+// The whole CCGE training step on QuadX-Waypoints: oracle, rollout decision (actor and both
+// critics), simulator step, replay insert, replay sample and a full learner update.
+TEST(SimNoAllocation, CcgeTrainingStepOnWaypoints) {
+#if !CCGE_COUNTING_ALLOCATOR
+  GTEST_SKIP() << "allocation counting is off under AddressSanitizer";
+#else
+  using Env = ccge::sim::QuadXWaypoints<2>;
+  using L = ccge::rl::Learner<float, Env::kObservationSize, 4, 32, 32>;
+  using Loop = ccge::rl::TrainingLoop<Env, ccge::control::QuadXPidOracle, L, 4096>;
+  Env task;
+  ccge::control::QuadXPidOracle oracle(1.0f / 30.0f);
+  auto learner = std::make_unique<L>();  // start-up: the only allocations
+  ccge::rl::TrainingConfig tc;
+  tc.learning_starts = 100;
+  auto loop = std::make_unique<Loop>(task, oracle, *learner, tc);
+  for (int i = 0; i < 400; ++i) loop->step();  // warm-up, past learning_starts
+  long allocations = 0;
+  {
+    CountAllocations counter;
+    for (int i = 0; i < 1500; ++i) loop->step();
+    allocations = counter.count();
+  }
+  EXPECT_EQ(allocations, 0);
+  EXPECT_GE(learner->stats().critic_steps, 1500u);
+  EXPECT_GT(learner->stats().decisions, 1500u);
+  EXPECT_GE(loop->episodes(), 1u);
 #endif
 }
 

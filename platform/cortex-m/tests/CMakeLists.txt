@@ -56,3 +56,29 @@ ccge_add_firmware(fw_eigen_no_malloc SOURCES fw_eigen_no_malloc.cpp EXPECT_EXIT 
 
 # The replay store compiles and behaves on the target (kilobyte-sized ring).
 ccge_add_firmware(fw_replay SOURCES fw_replay.cpp TEST LINK ccge::core)
+
+# The SAC/CCGE learner and training loop build and run on the target (Pendulum, 16 units).
+ccge_add_firmware(fw_learner SOURCES fw_learner.cpp TEST LINK ccge::core)
+target_include_directories(fw_learner PRIVATE ${PROJECT_SOURCE_DIR}/sim/include)
+
+# A policy exported as a C++ header by the writer `ccge train` uses
+# (platform/host/include/ccge_host/policy_export.hpp, header-only): the host writes a
+# deterministic actor with probe outputs at build time; the firmware compiles the header in
+# and checks its forward pass against the host's.
+set(_examples_dir ${CMAKE_CURRENT_SOURCE_DIR}/../examples)
+set(_policy_export ${PROJECT_SOURCE_DIR}/platform/host/include/ccge_host/policy_export.hpp)
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/exported_policy.hpp
+  COMMAND ${CCGE_HOST_CXX} -std=c++20 -O2 -Wno-aggressive-loop-optimizations
+          -I${PROJECT_SOURCE_DIR}/core/include -I${PROJECT_SOURCE_DIR}/platform/host/include
+          -isystem ${_eigen_include} ${_examples_dir}/gen_exported_policy.cpp
+          -o ${CMAKE_CURRENT_BINARY_DIR}/gen_exported_policy_host
+  COMMAND ${CMAKE_CURRENT_BINARY_DIR}/gen_exported_policy_host
+          ${CMAKE_CURRENT_BINARY_DIR}/exported_policy.hpp
+  DEPENDS ${_examples_dir}/gen_exported_policy.cpp ${_policy_export} ${_core_headers}
+  COMMENT "Exporting a deterministic policy header on the host"
+  VERBATIM)
+ccge_add_firmware(fw_exported_policy
+  SOURCES ${_examples_dir}/fw_exported_policy.cpp ${CMAKE_CURRENT_BINARY_DIR}/exported_policy.hpp
+  TEST LINK ccge::core)
+target_include_directories(fw_exported_policy PRIVATE ${CMAKE_CURRENT_BINARY_DIR})

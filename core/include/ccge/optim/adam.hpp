@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "ccge/bytes.hpp"
 #include "ccge/eigen.hpp"
 #include "ccge/optim/vector_ops.hpp"
 
@@ -118,9 +119,34 @@ class Adam {
     return StepStatus::Applied;
   }
 
-  // Moments, for checkpointing.
-  T* first_moment() noexcept { return m_; }
-  T* second_moment() noexcept { return v_; }
+  // Moments, for inspection.
+  const T* first_moment() const noexcept { return m_; }
+  const T* second_moment() const noexcept { return v_; }
+
+  // Checkpointing: the whole state except the configuration (the owner stores that).
+  static constexpr std::size_t kStateBytes =
+      3 * sizeof(std::uint32_t) + 3 * sizeof(T) + sizeof(T) * (2 * N + (AmsGrad ? N : 1));
+  void save(ByteWriter& w) const noexcept {
+    w.put(t_);
+    w.put(rejected_);
+    w.put(std::uint32_t{AmsGrad});
+    w.put(beta1_pow_);
+    w.put(beta2_pow_);
+    w.put(last_grad_norm_);
+    w.put_bytes(m_, sizeof(m_));
+    w.put_bytes(v_, sizeof(v_));
+    w.put_bytes(v_max_, sizeof(v_max_));
+  }
+  // Reads what save() wrote. The caller validates the enclosing blob (length, checksum) first;
+  // on a short or mismatched read this returns false and the state must be considered lost.
+  bool load(ByteReader& r) noexcept {
+    std::uint32_t ams = 0;
+    const bool ok = r.get(t_) && r.get(rejected_) && r.get(ams) && ams == std::uint32_t{AmsGrad} &&
+                    r.get(beta1_pow_) && r.get(beta2_pow_) && r.get(last_grad_norm_) &&
+                    r.get_bytes(m_, sizeof(m_)) && r.get_bytes(v_, sizeof(v_)) &&
+                    r.get_bytes(v_max_, sizeof(v_max_));
+    return ok;
+  }
 
  private:
   static constexpr int kMaxSize = AmsGrad ? N : 1;

@@ -13,10 +13,24 @@
 #include <cmath>
 #include <cstdint>
 
+#include "ccge/bytes.hpp"
 #include "ccge/eigen.hpp"
 #include "ccge/rng.hpp"
 
 namespace ccge::rl {
+
+// One sampled batch, one transition per column (the layout the networks take).
+template <typename T, int ObsSize, int ActSize, int Batch>
+struct ReplaySample {
+  Eigen::Matrix<T, ObsSize, Batch> observation;
+  Eigen::Matrix<T, ActSize, Batch> action;
+  Eigen::Matrix<T, ActSize, Batch> oracle_action;
+  Eigen::Matrix<T, 1, Batch> reward;
+  Eigen::Matrix<T, ObsSize, Batch> next_observation;
+  Eigen::Matrix<T, 1, Batch> terminated;    // 1 or 0
+  Eigen::Matrix<T, 1, Batch> truncated;     // 1 or 0
+  std::array<std::int32_t, Batch> index{};  // which entries were drawn
+};
 
 template <typename T, int ObsSize, int ActSize, int Capacity>
 class ReplayBuffer {
@@ -29,16 +43,7 @@ class ReplayBuffer {
   using Action = std::array<T, ActSize>;
 
   template <int Batch>
-  struct Sample {
-    Eigen::Matrix<T, ObsSize, Batch> observation;
-    Eigen::Matrix<T, ActSize, Batch> action;
-    Eigen::Matrix<T, ActSize, Batch> oracle_action;
-    Eigen::Matrix<T, 1, Batch> reward;
-    Eigen::Matrix<T, ObsSize, Batch> next_observation;
-    Eigen::Matrix<T, 1, Batch> terminated;    // 1 or 0
-    Eigen::Matrix<T, 1, Batch> truncated;     // 1 or 0
-    std::array<std::int32_t, Batch> index{};  // which entries were drawn
-  };
+  using Sample = ReplaySample<T, ObsSize, ActSize, Batch>;
 
   // Stores a transition; false (nothing stored, rejected() counts it) if a value is non-finite.
   bool insert(const Observation& observation, const Action& action, const Action& oracle_action,
@@ -99,6 +104,50 @@ class ReplayBuffer {
       out.terminated(0, j) = static_cast<T>(e.terminated);
       out.truncated(0, j) = static_cast<T>(e.truncated);
     }
+    return true;
+  }
+
+  // Checkpointing: counters and every slot, field by field (no padding bytes in the file).
+  static constexpr std::size_t kEntryBytes = sizeof(T) * (2 * ObsSize + 2 * ActSize + 1) + 2;
+  static constexpr std::size_t kStateBytes = 2 * sizeof(std::int32_t) + 2 * sizeof(std::uint64_t) +
+                                             static_cast<std::size_t>(Capacity) * kEntryBytes;
+  void save(ByteWriter& w) const noexcept {
+    w.put(static_cast<std::int32_t>(size_));
+    w.put(static_cast<std::int32_t>(next_));
+    w.put(inserted_);
+    w.put(rejected_);
+    for (const Entry& e : entries_) {
+      w.put(e.observation);
+      w.put(e.action);
+      w.put(e.oracle_action);
+      w.put(e.reward);
+      w.put(e.next_observation);
+      w.put(e.terminated);
+      w.put(e.truncated);
+    }
+  }
+  // Reads what save() wrote; false (store cleared) on a short read or inconsistent counters.
+  bool load(ByteReader& r) noexcept {
+    std::int32_t size = 0, next = 0;
+    std::uint64_t inserted = 0, rejected = 0;
+    if (!(r.get(size) && r.get(next) && r.get(inserted) && r.get(rejected)) || size < 0 ||
+        size > Capacity || next < 0 || next >= Capacity || r.remaining() < kStateBytes - 24) {
+      clear();
+      return false;
+    }
+    for (Entry& e : entries_) {
+      r.get(e.observation);
+      r.get(e.action);
+      r.get(e.oracle_action);
+      r.get(e.reward);
+      r.get(e.next_observation);
+      r.get(e.terminated);
+      r.get(e.truncated);
+    }
+    size_ = size;
+    next_ = next;
+    inserted_ = inserted;
+    rejected_ = rejected;
     return true;
   }
 

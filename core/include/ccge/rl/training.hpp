@@ -1,0 +1,209 @@
+// The training loop of Algorithm 1, one environment step at a time:
+//   oracle action a_o = oracle(s)         (stepped every step, whichever policy acts)
+//   decision          = learner.act(s, a_o)  (the policy's sample, or a_o when CCGE defers)
+//   s', r             = env.step(a)
+//   replay            <- (s, a, a_o, r, s', terminated, truncated)
+//   updates           = updates_per_step learner updates on uniform batches, once the store
+//                       holds learning_starts transitions
+// Episodes are reset with seed = mix(env_seed, episode index), so a run is a pure function of
+// its seeds. Env is any task with reset(seed) -> observation and step(action) -> result
+// {observation, reward, terminated, truncated} (ccge_sim's tasks and Pendulum); Oracle follows
+// ccge::control::Oracle (use NoOracle for plain SAC).
+//
+// The loop owns the replay store and the sampled batch: it is large, so the caller keeps it in
+// static storage or allocates it once at start-up. Nothing allocates in step().
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "ccge/bytes.hpp"
+#include "ccge/rl/learner.hpp"
+#include "ccge/rl/replay.hpp"
+#include "ccge/rng.hpp"
+
+namespace ccge::rl {
+
+// The oracle of plain SAC: none (its "action" is never used).
+template <int ActSize>
+struct NoOracle {
+  void reset() noexcept {}
+  std::array<float, ActSize> step(const float*) noexcept { return {}; }
+};
+
+struct TrainingConfig {
+  int learning_starts = 1000;  // transitions stored before the first update (>= 1)
+  int updates_per_step = 1;    // learner updates per environment step (>= 0)
+  int random_steps = 0;        // first steps act uniformly at random (SAC warm-up)
+  std::uint64_t env_seed = 1;  // episode e starts from reset(mix(env_seed, e))
+  std::uint64_t sample_seed = 2;
+
+  constexpr const char* error() const noexcept {
+    if (learning_starts < 1) return "learning_starts must be >= 1";
+    if (updates_per_step < 0 || updates_per_step > 1000)
+      return "updates_per_step must be in [0, 1000]";
+    if (random_steps < 0) return "random_steps must be >= 0";
+    return nullptr;
+  }
+};
+
+struct EpisodeSummary {
+  double ret = 0.0;  // undiscounted return
+  int length = 0;
+  int targets_reached = 0;  // tasks with targets; else 0
+  bool terminated = false;
+  bool truncated = false;
+  bool crashed = false;
+  int oracle_steps = 0;  // steps that executed the oracle's action
+};
+
+constexpr std::uint64_t episode_seed(std::uint64_t base, std::uint64_t episode) noexcept {
+  std::uint64_t z = base * 0x9E3779B97F4A7C15ULL + episode + 0x632BE59BD9B4E019ULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+template <typename Env, typename OracleT, typename LearnerT, int Capacity>
+class TrainingLoop {
+ public:
+  static constexpr int kObs = LearnerT::kObs;
+  static constexpr int kAct = LearnerT::kAct;
+  static_assert(Env::kObservationSize == kObs, "the learner's observation size differs");
+  static_assert(Env::kActionSize == kAct, "the learner's action size differs");
+  using Replay = typename LearnerT::template Replay<Capacity>;
+  using Action = std::array<float, kAct>;
+
+  TrainingLoop(Env& env, OracleT& oracle, LearnerT& learner, const TrainingConfig& config) noexcept
+      : env_(env),
+        oracle_(oracle),
+        learner_(learner),
+        config_(config),
+        config_error_(config.error()),
+        rng_(config.sample_seed) {}
+
+  bool ok() const noexcept { return config_error_ == nullptr && learner_.ok(); }
+  const char* config_error() const noexcept {
+    return config_error_ != nullptr ? config_error_ : learner_.config_error();
+  }
+
+  // One environment step (starting an episode first if none is running) and its updates.
+  // Returns true when the step ended an episode (see last_episode()).
+  bool step() noexcept {
+    if (!in_episode_) begin_episode();
+    const std::array<float, kAct> oracle_action = oracle_.step(obs_.data());
+    Action action;
+    Action stored_oracle = oracle_action;
+    bool followed = false;
+    if (env_steps_ < static_cast<std::uint64_t>(config_.random_steps)) {
+      for (float& a : action) a = rng_.uniform(-1.0f, 1.0f);
+    } else {
+      const auto d = learner_.act(obs_.data(), oracle_action.data());
+      action = d.action;
+      followed = d.followed_oracle;
+    }
+    const auto r = env_.step(action);
+    replay_.insert(obs_, action, stored_oracle, r.reward, r.observation, r.terminated, r.truncated);
+    obs_ = r.observation;
+    ++env_steps_;
+    episode_.ret += static_cast<double>(r.reward);
+    ++episode_.length;
+    episode_.oracle_steps += followed ? 1 : 0;
+    if constexpr (requires { r.info.targets_reached; }) {
+      episode_.targets_reached = r.info.targets_reached;
+      episode_.crashed = r.info.crashed || r.info.out_of_dome;
+    }
+
+    if (replay_.size() >= config_.learning_starts) {
+      for (int u = 0; u < config_.updates_per_step; ++u) {
+        replay_.sample(rng_, sample_);
+        learner_.update(sample_);
+      }
+    }
+
+    if (r.terminated || r.truncated) {
+      episode_.terminated = r.terminated;
+      episode_.truncated = r.truncated;
+      last_episode_ = episode_;
+      in_episode_ = false;
+      ++episodes_;
+      return true;
+    }
+    return false;
+  }
+
+  std::uint64_t env_steps() const noexcept { return env_steps_; }
+  std::uint64_t episodes() const noexcept { return episodes_; }
+  bool in_episode() const noexcept { return in_episode_; }
+  const EpisodeSummary& last_episode() const noexcept { return last_episode_; }
+  const Replay& replay() const noexcept { return replay_; }
+  const TrainingConfig& config() const noexcept { return config_; }
+
+  // Checkpointing at an episode boundary (in_episode() false): counters, the sampling stream,
+  // and optionally the replay store. Resuming with the store reproduces the run exactly.
+  static constexpr std::size_t state_bytes(bool with_replay) noexcept {
+    return 8 + 4 * 8 + sizeof(Rng::State) + 4 + (with_replay ? Replay::kStateBytes : 0);
+  }
+  static constexpr char kMagic[8] = {'C', 'C', 'G', 'E', '-', 'L', 'O', 'P'};
+
+  std::size_t save(std::uint8_t* out, std::size_t capacity, bool with_replay) const noexcept {
+    if (in_episode_ || capacity < state_bytes(with_replay)) return 0;
+    ByteWriter w(out, capacity);
+    w.put_bytes(kMagic, 8);
+    w.put(env_steps_);
+    w.put(episodes_);
+    w.put(config_.env_seed);
+    w.put(config_.sample_seed);
+    w.put(rng_.state());
+    w.put(static_cast<std::uint32_t>(with_replay));
+    if (with_replay) replay_.save(w);
+    return w.overflow() ? 0 : w.size();
+  }
+  // The caller checks the enclosing file's checksum first. Returns false (state unusable) on
+  // a malformed blob.
+  bool load(const std::uint8_t* data, std::size_t size) noexcept {
+    ByteReader r(data, size);
+    char magic[8];
+    std::uint64_t env_seed = 0, sample_seed = 0;
+    Rng::State rs{};
+    std::uint32_t with_replay = 0;
+    if (!r.get_bytes(magic, 8)) return false;
+    for (int i = 0; i < 8; ++i)
+      if (magic[i] != kMagic[i]) return false;
+    if (!(r.get(env_steps_) && r.get(episodes_) && r.get(env_seed) && r.get(sample_seed) &&
+          r.get(rs) && r.get(with_replay)))
+      return false;
+    config_.env_seed = env_seed;
+    config_.sample_seed = sample_seed;
+    rng_.set_state(rs);
+    in_episode_ = false;
+    if (with_replay != 0) return replay_.load(r) && r.remaining() == 0;
+    replay_.clear();
+    return r.remaining() == 0;
+  }
+
+ private:
+  void begin_episode() noexcept {
+    obs_ = env_.reset(episode_seed(config_.env_seed, episodes_));
+    oracle_.reset();
+    episode_ = {};
+    in_episode_ = true;
+  }
+
+  Env& env_;
+  OracleT& oracle_;
+  LearnerT& learner_;
+  TrainingConfig config_;
+  const char* config_error_;
+  Rng rng_;
+  Replay replay_;
+  typename LearnerT::Sample sample_;
+  std::array<float, kObs> obs_{};
+  bool in_episode_ = false;
+  std::uint64_t env_steps_ = 0;
+  std::uint64_t episodes_ = 0;
+  EpisodeSummary episode_{};
+  EpisodeSummary last_episode_{};
+};
+
+}  // namespace ccge::rl

@@ -2,21 +2,22 @@
 
 #include <immintrin.h>
 
-#include <chrono>
+#include <time.h>
 
 namespace ccge::bench {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-// Runs `iterations` rounds of 12 FMA chains; returns FLOP performed.
+// Runs `iterations` rounds of 12 FMA chains; returns FLOP performed. Timed in thread CPU
+// time, as Google Benchmark times the benchmarks it is compared with: when another process
+// shares the core, wall time would count its time slices and under-state the peak (measured:
+// 136 instead of 211 GFLOP/s with a second job on the core, which inflated every percentage).
 template <typename Kernel>
 double time_kernel(Kernel kernel, double seconds) {
   std::int64_t iterations = 1 << 14;
   for (;;) {
-    const auto t0 = Clock::now();
+    const double t0 = thread_cpu_seconds();
     const double flop = kernel(iterations);
-    const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
+    const double dt = thread_cpu_seconds() - t0;
     if (dt > seconds) return flop / dt * 1e-9;
     iterations *= 2;
   }
@@ -74,6 +75,12 @@ double mul_add_sse(std::int64_t n) {
 }
 
 }  // namespace
+
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 PeakFlops measure_peak_flops(double seconds) {
   // Noise (the other core, the hypervisor) only ever lowers a measurement: keep the best of

@@ -20,7 +20,10 @@ struct PeakFlops {
   double gflops_avx2 = 0.0, gflops_avx512 = 0.0, gflops_sse = 0.0;
 };
 
-// Measures for about `seconds` per variant. Thread-compatible, not thread-safe.
+// CPU time of the calling thread, in seconds (CLOCK_THREAD_CPUTIME_ID).
+double thread_cpu_seconds();
+
+// Measures for about `seconds` of thread CPU time per variant. Thread-compatible, not thread-safe.
 PeakFlops measure_peak_flops(double seconds = 0.2);
 
 // The peak measured once per process (on first use).

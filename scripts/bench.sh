@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Runs the benchmarks and writes their results as JSON under benchmarks/results/:
 #   host-<date>.json       Google Benchmark output of bench_core (-O3 -march=native build)
+#   host-learner-<date>.json  bench_learner: SAC / CCGE updates, the rollout decision, the
+#                          replay store, SAC on Pendulum end to end (same build)
 #   firmware-<date>.json   instruction counts per multiply-accumulate on Cortex-M7 and M4
 #                          (QEMU -icount) plus flash/RAM of the firmware images
 # Usage: scripts/bench.sh [extra Google Benchmark flags]
@@ -11,10 +13,14 @@ mkdir -p benchmarks/results
 stamp=$(date -u +%Y%m%dT%H%M%SZ)
 
 cmake --preset release-native >/dev/null
-cmake --build --preset release-native -j "$(nproc)" --target bench_core
+cmake --build --preset release-native -j "$(nproc)" --target bench_core bench_learner
 ./build/release-native/benchmarks/bench_core --benchmark_repetitions=5 \
   --benchmark_report_aggregates_only=true --benchmark_min_time=0.3 \
   --benchmark_out="benchmarks/results/host-$stamp.json" --benchmark_out_format=json "$@"
+# 4-6 minutes; the end-to-end Pendulum run alone is 3 x ~1.6 s per repetition.
+./build/release-native/benchmarks/bench_learner --benchmark_repetitions=5 \
+  --benchmark_report_aggregates_only=true --benchmark_min_time=0.3 \
+  --benchmark_out="benchmarks/results/host-learner-$stamp.json" --benchmark_out_format=json "$@"
 
 fw_json="benchmarks/results/firmware-$stamp.json"
 {
@@ -39,4 +45,4 @@ fw_json="benchmarks/results/firmware-$stamp.json"
   echo "}"
 } > "$fw_json"
 cat "$fw_json"
-echo "results: benchmarks/results/host-$stamp.json $fw_json"
+echo "results: benchmarks/results/host-$stamp.json benchmarks/results/host-learner-$stamp.json $fw_json"

@@ -47,3 +47,18 @@ target_link_libraries(test_learning PRIVATE ccge::core ccge::sim ccge::host GTes
 ccge_target_warnings(test_learning)
 target_compile_options(test_learning PRIVATE -Wno-double-promotion)
 gtest_discover_tests(test_learning DISCOVERY_MODE PRE_TEST PROPERTIES LABELS learning)
+
+# The two-core runtime's building blocks (issue 5): SPSC queue and parameter snapshot, single-
+# threaded and under concurrent stress, and the host's thread placement and pacer; label
+# "runtime" (the tsan preset runs only these).
+find_package(Threads REQUIRED)
+add_executable(test_runtime test_runtime.cpp test_host_runtime.cpp)
+target_link_libraries(test_runtime PRIVATE ccge::core ccge::host_runtime Threads::Threads
+  GTest::gtest GTest::gtest_main)
+ccge_target_warnings(test_runtime)
+target_compile_options(test_runtime PRIVATE -Wno-double-promotion)
+gtest_discover_tests(test_runtime DISCOVERY_MODE PRE_TEST PROPERTIES LABELS runtime)
+
+# Separate binary: the control side's queue and snapshot operations allocate nothing
+# (counting_allocator.cpp replaces the global allocator; not built under ThreadSanitizer).
+ccge_add_test(test_runtime_no_alloc test_runtime_no_alloc.cpp counting_allocator.cpp)

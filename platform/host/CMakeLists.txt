@@ -7,7 +7,9 @@ target_include_directories(ccge_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ccge_host PUBLIC ccge::core)
 ccge_target_warnings(ccge_host)
 
-add_executable(ccge src/main.cpp src/demo.cpp src/fly.cpp)
+add_executable(ccge src/main.cpp src/demo.cpp src/fly.cpp
+  src/train.cpp src/checkpoint.cpp src/train_report.cpp
+  src/train_waypoints.cpp src/train_hover.cpp src/train_pendulum.cpp)
 target_link_libraries(ccge PRIVATE ccge::host ccge::sim CLI11::CLI11)
 ccge_target_warnings(ccge)
 
@@ -18,3 +20,61 @@ add_test(NAME ccge_fly_rejects_bad_task COMMAND ccge fly --task nope)
 set_tests_properties(ccge_fly_rejects_bad_task PROPERTIES WILL_FAIL TRUE)
 add_test(NAME ccge_demo_short COMMAND ccge demo --steps 200 --out ${CMAKE_CURRENT_BINARY_DIR}/demo-test)
 set_tests_properties(ccge_demo_short PROPERTIES PASS_REGULAR_EXPRESSION "reloaded: grid MSE")
+
+# `ccge train` and `ccge export`, end to end (short budgets).
+set(_train_dir ${CMAKE_CURRENT_BINARY_DIR}/train-test)
+add_test(NAME ccge_train_pendulum
+  COMMAND ccge train --task pendulum --algo sac --steps 3000 --eval-every 1000
+          --out ${_train_dir}/pendulum)
+set_tests_properties(ccge_train_pendulum PROPERTIES FIXTURES_SETUP ccge_train_runs)
+add_test(NAME ccge_train_waypoints_ccge
+  COMMAND ccge train --task waypoints --algo ccge --steps 3000 --eval-every 1000
+          --eval-episodes 5 --out ${_train_dir}/waypoints)
+set_tests_properties(ccge_train_waypoints_ccge PROPERTIES FIXTURES_SETUP ccge_train_runs)
+# Refused at start-up with a message (non-zero exit).
+add_test(NAME ccge_train_rejects_bad_lambda
+  COMMAND ccge train --task waypoints --lambda -1 --steps 10 --out ${_train_dir}/rejected)
+add_test(NAME ccge_train_rejects_unsupported_sizes
+  COMMAND ccge train --task pendulum --algo sac --hidden 100 --batch 64 --steps 10
+          --out ${_train_dir}/rejected)
+add_test(NAME ccge_train_rejects_pendulum_ccge
+  COMMAND ccge train --task pendulum --algo ccge --steps 10 --out ${_train_dir}/rejected)
+add_test(NAME ccge_train_rejects_flags_on_resume
+  COMMAND ccge train --resume ${_train_dir}/pendulum --seed 7)
+set_tests_properties(ccge_train_rejects_bad_lambda ccge_train_rejects_unsupported_sizes
+  ccge_train_rejects_pendulum_ccge ccge_train_rejects_flags_on_resume PROPERTIES WILL_FAIL TRUE)
+# A damaged checkpoint (flipped bytes, truncation) is refused by resume and export, and
+# nothing in the run directory changes.
+add_test(NAME ccge_train_corrupt_checkpoint
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cmake/train_corrupt_checkpoint.sh $<TARGET_FILE:ccge>
+          ${_train_dir}/corrupt)
+# Resume equality: 4000 steps uninterrupted against 2000 + resume to 4000 (pendulum: 200-step
+# episodes, so both stops are episode boundaries); and waypoints stopping mid-episode, where
+# the resumed run replays from the last boundary.
+add_test(NAME ccge_train_resume_equal
+  COMMAND ${CMAKE_COMMAND} -DCCGE=$<TARGET_FILE:ccge> -DDIR=${_train_dir}/resume-pendulum
+          -DTASK=pendulum -DALGO=sac -DSTEPS=4000 -DSPLIT=2000 -DCKPT=1000 -DEXPORT_EQUAL=ON
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/train_resume_equal.cmake)
+add_test(NAME ccge_train_resume_equal_waypoints
+  COMMAND ${CMAKE_COMMAND} -DCCGE=$<TARGET_FILE:ccge> -DDIR=${_train_dir}/resume-waypoints
+          -DTASK=waypoints -DALGO=ccge -DSTEPS=4000 -DSPLIT=2500 -DCKPT=1000
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/train_resume_equal.cmake)
+# The learning-curve script on the runs above (system python3 with matplotlib).
+find_program(CCGE_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(CCGE_SYSTEM_PYTHON)
+  add_test(NAME ccge_plot_learning
+    COMMAND ${CCGE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/plot_learning.py
+            ${_train_dir}/learning.png ${_train_dir}/waypoints --oracle-level 3.0)
+  set_tests_properties(ccge_plot_learning PROPERTIES FIXTURES_REQUIRED ccge_train_runs
+    PASS_REGULAR_EXPRESSION "wrote .*learning.png")
+endif()
+
+# The two-core runtime's host side (issue 5): thread placement, real-time scheduling where
+# permitted, the monotonic clock and the absolute-deadline pacer. A library of its own so that
+# users of ccge::host do not link pthreads for it.
+find_package(Threads REQUIRED)
+add_library(ccge_host_runtime STATIC src/runtime.cpp)
+add_library(ccge::host_runtime ALIAS ccge_host_runtime)
+target_include_directories(ccge_host_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ccge_host_runtime PUBLIC ccge::core Threads::Threads)
+ccge_target_warnings(ccge_host_runtime)

@@ -82,3 +82,7 @@ ccge_add_firmware(fw_exported_policy
   SOURCES ${_examples_dir}/fw_exported_policy.cpp ${CMAKE_CURRENT_BINARY_DIR}/exported_policy.hpp
   TEST LINK ccge::core)
 target_include_directories(fw_exported_policy PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+
+# The two-core runtime's SPSC queue and parameter snapshot build (32-bit atomics only) and
+# behave on the target, single-threaded.
+ccge_add_firmware(fw_runtime SOURCES fw_runtime.cpp TEST LINK ccge::core)

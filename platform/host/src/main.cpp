@@ -3,6 +3,7 @@
 
 #include "demo.hpp"
 #include "fly.hpp"
+#include "train.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"ccge: Critic Confidence Guided Exploration on hardware-sized budgets"};
@@ -25,8 +26,13 @@ int main(int argc, char** argv) {
   fly_cmd->add_option("--episodes", fly.episodes, "episodes to fly")->check(CLI::Range(1, 100000));
   fly_cmd->add_option("--out", fly.out, "output directory (trajectory.csv, targets.csv)");
 
+  CLI::App* train_cmd = ccge::host::add_train_command(app);
+  CLI::App* export_cmd = ccge::host::add_export_command(app);
+
   CLI11_PARSE(app, argc, argv);
   if (demo_cmd->parsed()) return ccge::host::run_demo(demo);
   if (fly_cmd->parsed()) return ccge::host::run_fly(fly);
+  if (train_cmd->parsed()) return ccge::host::run_train(*train_cmd);
+  if (export_cmd->parsed()) return ccge::host::run_export(*export_cmd);
   return 0;
 }

@@ -266,20 +266,20 @@ class Learner {
   // The CCGE decision for one state and a pair of actions (no statistics touched).
   GuidanceDecision<T> decide_one(const T* observation, const T* policy_action,
                                  const T* oracle_action) noexcept {
-    auto in = pair_ws_.input();
-    for (int i = 0; i < ObsSize; ++i) in(i, 0) = in(i, 1) = observation[i];
-    for (int i = 0; i < ActSize; ++i) {
-      in(ObsSize + i, 0) = policy_action[i];
-      in(ObsSize + i, 1) = oracle_action[i];
-    }
+    // Two batch-1 passes per critic: the batch-1 kernel is throughput-bound, a batch of two
+    // columns through the GEMM path is latency-bound and costs about three batch-1 passes.
+    auto in = decision_ws_.input();
+    for (int i = 0; i < ObsSize; ++i) in(i, 0) = observation[i];
     T q_p[Critics], u_p[Critics], q_o[Critics], u_o[Critics];
-    for (int c = 0; c < Critics; ++c) {
-      critics_[c].forward(pair_ws_);
-      const auto out = pair_ws_.output();
-      q_p[c] = out(0, 0);
-      q_o[c] = out(0, 1);
-      u_p[c] = softplus(out(1, 0) + offsets_[c]);
-      u_o[c] = softplus(out(1, 1) + offsets_[c]);
+    for (int pass = 0; pass < 2; ++pass) {
+      const T* action = pass == 0 ? policy_action : oracle_action;
+      for (int i = 0; i < ActSize; ++i) in(ObsSize + i, 0) = action[i];
+      for (int c = 0; c < Critics; ++c) {
+        critics_[c].forward(decision_ws_);
+        const auto out = decision_ws_.output();
+        (pass == 0 ? q_p : q_o)[c] = out(0, 0);
+        (pass == 0 ? u_p : u_o)[c] = softplus(out(1, 0) + offsets_[c]);
+      }
     }
     return guidance_decision<T>(config_.uncertainty, q_o, u_o, q_p, u_p, Critics,
                                 static_cast<T>(config_.lambda), static_cast<T>(config_.q_epsilon));
@@ -542,7 +542,7 @@ class Learner {
     UnsupportedVersion,
     ShapeMismatch,  // scalar, sizes or ensemble differ
     Corrupt,        // checksum mismatch
-    NonFinite,      // a NaN or infinity in parameters or moments
+    NonFinite,      // a NaN or infinity among parameters, offsets or log alpha
     InvalidConfig,  // the stored configuration does not validate
   };
   static constexpr const char* describe(LoadError e) noexcept {
@@ -733,7 +733,7 @@ class Learner {
   typename Critic::template Workspace<Batch> critic_ws_[Critics];
   typename Critic::template Workspace<Batch> target_ws_;
   typename Actor::template Workspace<1> act_ws_;
-  typename Critic::template Workspace<2> pair_ws_;
+  typename Critic::template Workspace<1> decision_ws_;
   typename Actor::Gradient actor_grad_;
   typename Critic::Gradient critic_grad_[Critics];
   SquashedGaussian<T, ActSize, Batch> head_;

@@ -159,27 +159,35 @@ class TrainingLoop {
     if (with_replay) replay_.save(w);
     return w.overflow() ? 0 : w.size();
   }
-  // The caller checks the enclosing file's checksum first. Returns false (state unusable) on
-  // a malformed blob.
+  // The caller checks the enclosing file's checksum first. Returns false on a malformed blob;
+  // the loop is then left as it was, except for a replay store that failed to read, which is
+  // left empty.
   bool load(const std::uint8_t* data, std::size_t size) noexcept {
     ByteReader r(data, size);
     char magic[8];
-    std::uint64_t env_seed = 0, sample_seed = 0;
+    std::uint64_t env_steps = 0, episodes = 0, env_seed = 0, sample_seed = 0;
     Rng::State rs{};
     std::uint32_t with_replay = 0;
     if (!r.get_bytes(magic, 8)) return false;
     for (int i = 0; i < 8; ++i)
       if (magic[i] != kMagic[i]) return false;
-    if (!(r.get(env_steps_) && r.get(episodes_) && r.get(env_seed) && r.get(sample_seed) &&
-          r.get(rs) && r.get(with_replay)))
+    if (!(r.get(env_steps) && r.get(episodes) && r.get(env_seed) && r.get(sample_seed) &&
+          r.get(rs) && r.get(with_replay)) ||
+        with_replay > 1)
       return false;
+    if (with_replay != 0) {
+      if (r.remaining() != Replay::kStateBytes || !replay_.load(r)) return false;
+    } else {
+      if (r.remaining() != 0) return false;
+      replay_.clear();
+    }
+    env_steps_ = env_steps;
+    episodes_ = episodes;
     config_.env_seed = env_seed;
     config_.sample_seed = sample_seed;
     rng_.set_state(rs);
     in_episode_ = false;
-    if (with_replay != 0) return replay_.load(r) && r.remaining() == 0;
-    replay_.clear();
-    return r.remaining() == 0;
+    return true;
   }
 
  private:

@@ -1,0 +1,278 @@
+#include "checkpoint.hpp"
+
+#include <cstring>
+#include <type_traits>
+
+#include "ccge/bytes.hpp"
+#include "ccge/crc32.hpp"
+#include "train_sizes.hpp"
+
+namespace ccge::host::train {
+
+const char* task_name(TaskId task) noexcept {
+  switch (task) {
+    case TaskId::Waypoints: return "waypoints";
+    case TaskId::Hover: return "hover";
+    case TaskId::Pendulum: return "pendulum";
+  }
+  return "unknown";
+}
+
+bool parse_task(const std::string& name, TaskId& task) noexcept {
+  for (TaskId t : {TaskId::Waypoints, TaskId::Hover, TaskId::Pendulum})
+    if (name == task_name(t)) {
+      task = t;
+      return true;
+    }
+  return false;
+}
+
+const char* algo_name(Algo algo) noexcept { return algo == Algo::Sac ? "sac" : "ccge"; }
+
+const char* oracle_use_name(rl::OracleUse use) noexcept {
+  switch (use) {
+    case rl::OracleUse::Off: return "off";
+    case rl::OracleUse::Both: return "both";
+    case rl::OracleUse::GuidanceOnly: return "guidance";
+    case rl::OracleUse::SupervisionOnly: return "supervision";
+  }
+  return "unknown";
+}
+
+const char* uncertainty_name(rl::Uncertainty u) noexcept {
+  return u == rl::Uncertainty::Implicit ? "implicit" : "explicit";
+}
+
+namespace {
+
+constexpr std::size_t kRowBytes = [] {
+  std::size_t n = 0;
+  EvalRow r;
+  for_each_field(r, [&n](const char*, const auto& v) { n += sizeof(v); });
+  return n;
+}();
+
+// Settings and the fixed part of the state, in file order. Bools and enums travel as u8.
+template <typename S, typename R, typename F>
+void for_each_run_field(S& s, R& st, F&& f) {
+  f(s.task);
+  f(s.algo);
+  f(s.hidden);
+  f(s.batch);
+  f(s.seed);
+  f(s.total_steps);
+  f(s.eval_every);
+  f(s.eval_episodes);
+  f(s.checkpoint_every);
+  f(s.replay_in_checkpoint);
+  f(s.training.learning_starts);
+  f(s.training.updates_per_step);
+  f(s.training.random_steps);
+  f(s.training.env_seed);
+  f(s.training.sample_seed);
+  f(st.next_eval_step);
+  f(st.next_checkpoint_step);
+  f(st.episodes_logged);
+  f(st.train_time_s);
+  f(st.wall_time_s);
+  f(st.sessions);
+}
+
+template <typename V>
+void put_field(ByteWriter& w, const V& v) {
+  if constexpr (std::is_same_v<V, bool>)
+    w.put(static_cast<std::uint8_t>(v ? 1 : 0));
+  else if constexpr (std::is_enum_v<V>)
+    w.put(static_cast<std::uint8_t>(v));
+  else
+    w.put(v);
+}
+
+template <typename V>
+bool get_field(ByteReader& r, V& v) {
+  if constexpr (std::is_same_v<V, bool> || std::is_enum_v<V>) {
+    std::uint8_t b = 0;
+    if (!r.get(b)) return false;
+    if constexpr (std::is_same_v<V, bool>) {
+      if (b > 1) return false;
+      v = b != 0;
+    } else {
+      v = static_cast<V>(b);
+    }
+    return true;
+  } else {
+    return r.get(v);
+  }
+}
+
+std::size_t run_fixed_bytes() {
+  RunSettings s;
+  RunState st;
+  std::size_t n = 0;
+  for_each_run_field(s, st, [&n](const auto& v) {
+    using V = std::remove_cvref_t<decltype(v)>;
+    n += (std::is_same_v<V, bool> || std::is_enum_v<V>) ? 1 : sizeof(V);
+  });
+  return n;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> encode_run(const RunSettings& settings, const RunState& state) {
+  const std::size_t size = 4 + run_fixed_bytes() + 4 + state.rows.size() * kRowBytes;
+  std::vector<std::uint8_t> out(size);
+  ByteWriter w(out.data(), out.size());
+  w.put(kRunStateVersion);
+  for_each_run_field(settings, state, [&w](const auto& v) { put_field(w, v); });
+  w.put(static_cast<std::uint32_t>(state.rows.size()));
+  for (const EvalRow& row : state.rows)
+    for_each_field(row, [&w](const char*, const auto& v) { w.put(v); });
+  return out;
+}
+
+std::string decode_run(const std::uint8_t* data, std::size_t size, RunSettings& s, RunState& st) {
+  ByteReader r(data, size);
+  std::uint32_t version = 0;
+  if (!r.get(version)) return "run state truncated";
+  if (version != kRunStateVersion)
+    return "run state version " + std::to_string(version) + " (this ccge reads " +
+           std::to_string(kRunStateVersion) + ")";
+  bool ok = true;
+  for_each_run_field(s, st, [&](auto& v) { ok = ok && get_field(r, v); });
+  std::uint32_t rows = 0;
+  if (!ok || !r.get(rows)) return "run state truncated or malformed";
+  if (static_cast<std::uint8_t>(s.task) > 2 || static_cast<std::uint8_t>(s.algo) > 1)
+    return "run state names an unknown task or algorithm";
+  if (!sizes_supported(s.hidden, s.batch))
+    return "run state has an unsupported hidden/batch pair " + std::to_string(s.hidden) + "/" +
+           std::to_string(s.batch);
+  if (s.total_steps < 1 || s.eval_every < 1 || s.eval_episodes < 1 || s.checkpoint_every < 0 ||
+      st.next_eval_step < 1 || st.next_checkpoint_step < 0 || st.sessions < 1)
+    return "run state holds an invalid schedule";
+  if (const char* e = s.training.error()) return std::string("run state: ") + e;
+  if (r.remaining() != static_cast<std::size_t>(rows) * kRowBytes)
+    return "run state length does not match its " + std::to_string(rows) + " evaluation rows";
+  st.rows.assign(rows, EvalRow{});
+  for (EvalRow& row : st.rows) for_each_field(row, [&r](const char*, auto& v) { r.get(v); });
+  for (std::size_t i = 1; i < st.rows.size(); ++i)
+    if (st.rows[i].step <= st.rows[i - 1].step) return "run state rows are out of order";
+  return {};
+}
+
+CheckpointLayout checkpoint_layout(std::size_t learner_bytes, std::size_t loop_bytes,
+                                   std::size_t run_bytes) noexcept {
+  CheckpointLayout l;
+  l.learner_offset = 8 + 4 + 4 + kDescriptorBytes + 8;
+  l.loop_offset = l.learner_offset + learner_bytes + 8;
+  l.run_offset = l.loop_offset + loop_bytes + 8;
+  l.crc_offset = l.run_offset + run_bytes;
+  l.total = l.crc_offset + 4;
+  return l;
+}
+
+void write_checkpoint_frame(std::uint8_t* out, const CheckpointLayout& l,
+                            const Descriptor& d) noexcept {
+  ByteWriter w(out, l.learner_offset);
+  w.put_bytes(kCheckpointMagic, 8);
+  w.put(kCheckpointVersion);
+  w.put(static_cast<std::uint32_t>(kDescriptorBytes));
+  w.put(static_cast<std::uint8_t>(d.task));
+  w.put(static_cast<std::uint8_t>(d.algo));
+  w.put(static_cast<std::uint8_t>(d.oracle_use));
+  w.put(static_cast<std::uint8_t>(d.uncertainty));
+  for (std::uint32_t v : {d.obs, d.act, d.hidden, d.batch, d.critics, d.replay_capacity}) w.put(v);
+  w.put(static_cast<std::uint32_t>(d.with_replay ? 1 : 0));
+  w.put(d.env_steps);
+  w.put(d.episodes);
+  w.put(static_cast<std::uint64_t>(l.loop_offset - 8 - l.learner_offset));
+  auto put_len = [out](std::size_t at, std::uint64_t n) { std::memcpy(out + at, &n, sizeof n); };
+  put_len(l.loop_offset - 8, l.run_offset - 8 - l.loop_offset);
+  put_len(l.run_offset - 8, l.crc_offset - l.run_offset);
+}
+
+void seal_checkpoint(std::uint8_t* out, const CheckpointLayout& l) noexcept {
+  const std::uint32_t crc = crc32(out, l.crc_offset);
+  std::memcpy(out + l.crc_offset, &crc, sizeof crc);
+}
+
+std::string parse_checkpoint(const std::vector<std::uint8_t>& file, CheckpointView& v) {
+  const std::size_t size = file.size();
+  const std::uint8_t* data = file.data();
+  constexpr std::size_t kMin = 8 + 4 + 4 + kDescriptorBytes + 3 * 8 + 4;
+  if (size < 8 || std::memcmp(data, kCheckpointMagic, 8) != 0)
+    return "not a ccge checkpoint (bad magic)";
+  if (size < kMin) return "truncated (" + std::to_string(size) + " bytes)";
+  ByteReader r(data, size - 4);
+  char magic[8];
+  std::uint32_t version = 0, desc_bytes = 0;
+  r.get_bytes(magic, 8);
+  r.get(version);
+  if (version != kCheckpointVersion)
+    return "checkpoint format version " + std::to_string(version) + " (this ccge reads " +
+           std::to_string(kCheckpointVersion) + ")";
+  r.get(desc_bytes);
+  if (desc_bytes != kDescriptorBytes) return "descriptor length differs (corrupt)";
+
+  Descriptor& d = v.descriptor;
+  std::uint8_t b[4];
+  r.get_bytes(b, 4);
+  if (b[0] > 2 || b[1] > 1 || b[2] > 3 || b[3] > 1) return "descriptor holds unknown values";
+  d.task = static_cast<TaskId>(b[0]);
+  d.algo = static_cast<Algo>(b[1]);
+  d.oracle_use = static_cast<rl::OracleUse>(b[2]);
+  d.uncertainty = static_cast<rl::Uncertainty>(b[3]);
+  for (std::uint32_t* p : {&d.obs, &d.act, &d.hidden, &d.batch, &d.critics, &d.replay_capacity})
+    r.get(*p);
+  std::uint32_t with_replay = 0;
+  r.get(with_replay);
+  if (with_replay > 1) return "descriptor holds unknown values";
+  d.with_replay = with_replay != 0;
+  r.get(d.env_steps);
+  r.get(d.episodes);
+  if ((d.algo == Algo::Sac) != (d.oracle_use == rl::OracleUse::Off))
+    return "descriptor is inconsistent (algorithm and oracle use)";
+  if (!sizes_supported(static_cast<int>(d.hidden), static_cast<int>(d.batch)))
+    return "hidden/batch " + std::to_string(d.hidden) + "/" + std::to_string(d.batch) +
+           " is not supported by this ccge (supported: " + supported_sizes_text() + ")";
+  if (d.replay_capacity != static_cast<std::uint32_t>(kReplayCapacity))
+    return "replay capacity " + std::to_string(d.replay_capacity) + " differs from this ccge's " +
+           std::to_string(kReplayCapacity);
+
+  // Three length-prefixed blobs that exactly fill the file before the CRC.
+  std::uint64_t lengths[3] = {};
+  std::size_t offsets[3] = {};
+  std::size_t at = r.offset();
+  const std::size_t end = size - 4;
+  for (int i = 0; i < 3; ++i) {
+    if (end - at < 8) return "truncated (a blob length is missing)";
+    std::memcpy(&lengths[i], data + at, 8);
+    at += 8;
+    if (lengths[i] > end - at)
+      return "truncated or corrupt (a blob length runs past the end of the file)";
+    offsets[i] = at;
+    at += static_cast<std::size_t>(lengths[i]);
+  }
+  if (at != end) return "length differs from what its blobs declare (corrupt)";
+
+  std::uint32_t stored_crc = 0;
+  std::memcpy(&stored_crc, data + size - 4, 4);
+  if (crc32(data, size - 4) != stored_crc) return "corrupt (CRC-32 mismatch)";
+
+  v.learner = data + offsets[0];
+  v.learner_size = static_cast<std::size_t>(lengths[0]);
+  v.loop = data + offsets[1];
+  v.loop_size = static_cast<std::size_t>(lengths[1]);
+  if (std::string e =
+          decode_run(data + offsets[2], static_cast<std::size_t>(lengths[2]), v.settings, v.state);
+      !e.empty())
+    return e;
+  const RunSettings& s = v.settings;
+  if (s.task != d.task || s.algo != d.algo || s.hidden != static_cast<std::int32_t>(d.hidden) ||
+      s.batch != static_cast<std::int32_t>(d.batch) || s.replay_in_checkpoint != d.with_replay)
+    return "descriptor and run state disagree (corrupt)";
+  if (v.state.episodes_logged != d.episodes)
+    return "run state and descriptor disagree on the episode count (corrupt)";
+  return {};
+}
+
+}  // namespace ccge::host::train

@@ -1,0 +1,567 @@
+// One `ccge train` session for a task and a (hidden, batch) pair: allocation, resume, the
+// training loop with evaluations, logs, checkpoints and progress, and the export at the end.
+// Included by the per-task translation units only (train_<task>.cpp).
+#pragma once
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ccge/nn/serialize.hpp"
+#include "ccge/rl/learner.hpp"
+#include "ccge/rl/training.hpp"
+#include "ccge_host/file_io.hpp"
+#include "ccge_host/fp_env.hpp"
+#include "ccge_host/policy_export.hpp"
+#include "checkpoint.hpp"
+#include "train_dispatch.hpp"
+#include "train_report.hpp"
+#include "train_sizes.hpp"
+#include "train_tasks.hpp"
+
+namespace ccge::host::train {
+
+// Evaluation episodes start from episode_seed(kEvalSeedBase, i): the same episodes for every
+// evaluation of every run and seed.
+inline constexpr std::uint64_t kEvalSeedBase = 1000003;
+
+// DIR/policy.bin (ccge::nn::save of the actor) and DIR/policy.hpp (policy_export.hpp).
+template <typename LearnerT>
+std::string write_policy_files(const LearnerT& learner, const std::string& dir,
+                               const std::string& source) {
+  using Actor = typename LearnerT::Actor;
+  std::vector<std::uint8_t> blob(nn::serialized_size<Actor>());
+  if (nn::save(learner.actor(), blob.data(), blob.size()) != blob.size())
+    return "cannot serialise the actor";
+  if (std::string e = write_file_atomic(dir + "/policy.bin", blob.data(), blob.size()); !e.empty())
+    return e;
+  PolicyHeaderOptions options;
+  options.source = source;
+  const std::string header = policy_header(learner.actor(), options);
+  return write_file_atomic(dir + "/policy.hpp",
+                           reinterpret_cast<const std::uint8_t*>(header.data()), header.size());
+}
+
+template <typename Task, int Hidden, int Batch>
+class Session {
+ public:
+  using Env = typename Task::Env;
+  using Oracle = typename Task::Oracle;
+  using LearnerT = rl::Learner<float, Env::kObservationSize, Env::kActionSize, Hidden, Batch>;
+  using Loop = rl::TrainingLoop<Env, Oracle, LearnerT, kReplayCapacity>;
+  using Clock = std::chrono::steady_clock;
+
+  explicit Session(Request& request)
+      : req_(request), settings_(request.settings), state_(request.state) {}
+
+  int run() {
+    enable_flush_to_zero();  // this thread trains
+    const bool resume = req_.resume != nullptr;
+    const bool oracle_on = resume ? req_.resume->descriptor.algo == Algo::Ccge
+                                  : req_.learner.oracle != rl::OracleUse::Off;
+    // Everything large is allocated here, once.
+    env_ = Task::make_env();
+    eval_env_ = Task::make_env();
+    oracle_ = Task::make_oracle(oracle_on && Task::kHasOracle);
+    learner_ = std::make_unique<LearnerT>(resume ? rl::LearnerConfig{} : req_.learner);
+    loop_ = std::make_unique<Loop>(*env_, *oracle_, *learner_, settings_.training);
+    if (resume) {
+      if (!load_checkpoint()) return 1;
+    } else {
+      state_ = RunState{};
+      state_.next_eval_step = settings_.eval_every;
+      state_.next_checkpoint_step = settings_.checkpoint_every;
+    }
+    if (!loop_->ok()) {
+      std::fprintf(stderr, "ccge train: %s\n", loop_->config_error());
+      return 2;
+    }
+    if (!open_logs(resume)) return 1;
+    start_step_ = static_cast<std::int64_t>(loop_->env_steps());
+    print_start(resume);
+    const int rc = train();
+    std::fclose(episodes_);
+    return rc;
+  }
+
+ private:
+  // ---------------------------------------------------------------------------------------
+  // Resume.
+
+  bool load_checkpoint() {
+    const CheckpointView& v = *req_.resume;
+    const Descriptor& d = v.descriptor;
+    auto refuse = [](const std::string& why) {
+      std::fprintf(stderr, "ccge train: cannot resume: %s\n", why.c_str());
+      return false;
+    };
+    if (d.obs != static_cast<std::uint32_t>(LearnerT::kObs) ||
+        d.act != static_cast<std::uint32_t>(LearnerT::kAct) ||
+        d.critics != static_cast<std::uint32_t>(LearnerT::kCritics))
+      return refuse("the checkpoint's observation/action/critic sizes (" + std::to_string(d.obs) +
+                    "/" + std::to_string(d.act) + "/" + std::to_string(d.critics) +
+                    ") differ from this ccge's " + task_name(Task::kId) + " learner");
+    if (v.learner_size != LearnerT::kStateBytes)
+      return refuse("learner state is " + std::to_string(v.learner_size) + " bytes, expected " +
+                    std::to_string(LearnerT::kStateBytes));
+    if (v.loop_size != Loop::state_bytes(d.with_replay))
+      return refuse("training-loop state is " + std::to_string(v.loop_size) + " bytes, expected " +
+                    std::to_string(Loop::state_bytes(d.with_replay)));
+    if (const auto e = learner_->load(v.learner, v.learner_size); e != LearnerT::LoadError::Ok)
+      return refuse(std::string("learner state: ") + LearnerT::describe(e));
+    if (!loop_->load(v.loop, v.loop_size)) return refuse("training-loop state is malformed");
+    const rl::LearnerConfig& c = learner_->config();
+    if (loop_->env_steps() != d.env_steps || loop_->episodes() != d.episodes ||
+        c.oracle != d.oracle_use || c.uncertainty != d.uncertainty)
+      return refuse("the checkpoint's pieces disagree with each other (corrupt)");
+    if (!d.with_replay)
+      std::fprintf(stderr,
+                   "ccge train: note: the checkpoint holds no replay store; the resumed run starts "
+                   "with an empty one and will differ from an uninterrupted run\n");
+    return true;
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // Logs.
+
+  bool open_logs(bool resume) {
+    namespace fs = std::filesystem;
+    const std::string& dir = req_.out;
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) {
+      std::fprintf(stderr, "ccge train: cannot create '%s': %s\n", dir.c_str(),
+                   ec.message().c_str());
+      return false;
+    }
+    eval_path_ = dir + "/eval.csv";
+    episodes_path_ = dir + "/episodes.csv";
+    checkpoint_path_ = dir + "/checkpoint.bin";
+    summary_path_ = dir + "/summary.json";
+    if (resume) {
+      std::string warning;
+      if (std::string e =
+              truncate_csv(episodes_path_, kEpisodesHeader, state_.episodes_logged, warning);
+          !e.empty()) {
+        std::fprintf(stderr, "ccge train: %s\n", e.c_str());
+        return false;
+      }
+      if (!warning.empty()) std::fprintf(stderr, "ccge train: warning: %s\n", warning.c_str());
+    } else {
+      if (fs::exists(checkpoint_path_, ec))
+        std::fprintf(stderr, "ccge train: note: '%s' held a run; starting a new one there\n",
+                     dir.c_str());
+      for (const char* stale : {"/checkpoint.bin", "/policy.bin", "/policy.hpp", "/summary.json"})
+        fs::remove(dir + stale, ec);
+      const std::string header = kEpisodesHeader;
+      if (std::string e = write_file_atomic(
+              episodes_path_, reinterpret_cast<const std::uint8_t*>(header.data()), header.size());
+          !e.empty()) {
+        std::fprintf(stderr, "ccge train: %s\n", e.c_str());
+        return false;
+      }
+    }
+    if (!write_eval_csv()) return false;
+    episodes_ = std::fopen(episodes_path_.c_str(), "a");
+    if (episodes_ == nullptr) {
+      std::fprintf(stderr, "ccge train: cannot append to '%s'\n", episodes_path_.c_str());
+      return false;
+    }
+    return true;
+  }
+
+  bool write_eval_csv() {
+    const std::string csv = eval_csv(state_.rows);
+    if (std::string e = write_file_atomic(
+            eval_path_, reinterpret_cast<const std::uint8_t*>(csv.data()), csv.size());
+        !e.empty()) {
+      std::fprintf(stderr, "ccge train: %s\n", e.c_str());
+      return false;
+    }
+    return true;
+  }
+
+  void log_episode() {
+    const rl::EpisodeSummary& e = loop_->last_episode();
+    std::fprintf(episodes_, "%llu,%.9g,%d,%d,%d,%d\n",
+                 static_cast<unsigned long long>(loop_->env_steps()), e.ret, e.length,
+                 e.targets_reached, e.oracle_steps, e.terminated ? 1 : 0);
+  }
+
+  void print_start(bool resume) const {
+    const rl::LearnerConfig& c = learner_->config();
+    std::printf("ccge train: %s, %s", task_name(Task::kId), algo_name(settings_.algo));
+    if (settings_.algo == Algo::Ccge)
+      std::printf(" (%s uncertainty, oracle %s, lambda %g)", uncertainty_name(c.uncertainty),
+                  oracle_use_name(c.oracle), static_cast<double>(c.lambda));
+    std::printf(", hidden %d, batch %d, seed %llu, %lld steps -> %s\n", Hidden, Batch,
+                static_cast<unsigned long long>(settings_.seed),
+                static_cast<long long>(settings_.total_steps), req_.out.c_str());
+    if (resume)
+      std::printf("ccge train: resumed from the checkpoint at step %lld (%zu evaluations so far)\n",
+                  static_cast<long long>(start_step_), state_.rows.size());
+    std::fflush(stdout);
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // Evaluation: deterministic policy on the evaluation env; no training stream is touched.
+
+  EvalRow evaluate() {
+    EvalRow row;
+    double ret_sum = 0.0, targets_sum = 0.0, length_sum = 0.0;
+    int crashes = 0;
+    const int m = settings_.eval_episodes;
+    for (int i = 0; i < m; ++i) {
+      auto obs = eval_env_->reset(rl::episode_seed(kEvalSeedBase, static_cast<std::uint64_t>(i)));
+      double ret = 0.0;
+      for (int len = 1;; ++len) {
+        const auto action = learner_->act_deterministic(obs.data());
+        const auto r = eval_env_->step(action);
+        ret += static_cast<double>(r.reward);
+        obs = r.observation;
+        if (r.terminated || r.truncated) {
+          targets_sum += r.info.targets_reached;
+          crashes += r.terminated ? 1 : 0;
+          length_sum += len;
+          break;
+        }
+      }
+      ret_sum += ret;
+    }
+    row.step = loop_->env_steps();
+    row.episodes = loop_->episodes();
+    row.mean_return = ret_sum / m;
+    row.mean_targets = targets_sum / m;
+    row.crash_rate = static_cast<double>(crashes) / m;
+    row.mean_length = length_sum / m;
+
+    const rl::LearnerStats& s = learner_->stats();
+    const EvalRow prev = state_.rows.empty() ? EvalRow{} : state_.rows.back();
+    const std::uint64_t decisions = s.decisions - prev.decisions;
+    const std::uint64_t samples = s.actor_samples - prev.actor_samples;
+    row.guidance_ratio = decisions > 0
+                             ? static_cast<double>(s.oracle_decisions - prev.oracle_decisions) /
+                                   static_cast<double>(decisions)
+                             : 0.0;
+    row.supervised_fraction =
+        samples > 0 ? static_cast<double>(s.supervised_samples - prev.supervised_samples) /
+                          static_cast<double>(samples)
+                    : 0.0;
+    row.alpha = static_cast<double>(s.alpha);
+    row.entropy = static_cast<double>(s.entropy);
+    row.mean_q = static_cast<double>(s.mean_q);
+    row.mean_uncertainty = static_cast<double>(s.mean_uncertainty);
+    row.critic_loss = static_cast<double>(s.critic_loss);
+    row.uncertainty_loss = static_cast<double>(s.uncertainty_loss);
+    row.actor_loss = static_cast<double>(s.actor_loss);
+    row.updates = s.updates;
+    row.decisions = s.decisions;
+    row.oracle_decisions = s.oracle_decisions;
+    row.supervised_samples = s.supervised_samples;
+    row.actor_samples = s.actor_samples;
+    row.rejected_critic_steps = s.rejected_critic_steps;
+    row.rejected_actor_steps = s.rejected_actor_steps;
+    row.rejected_alpha_steps = s.rejected_alpha_steps;
+    row.rejected_observations = s.rejected_observations;
+    row.rejected_transitions = loop_->replay().rejected();
+    row.train_time_s = train_time();
+    row.wall_time_s = wall_time();
+    const double dt = row.train_time_s - prev.train_time_s;
+    row.steps_per_second = dt > 0 ? static_cast<double>(row.step - prev.step) / dt : 0.0;
+    return row;
+  }
+
+  // Runs an evaluation now and records it (eval.csv rewritten, summary refreshed).
+  void record_evaluation(Progress& progress) {
+    const auto t0 = Clock::now();
+    state_.rows.push_back(evaluate());
+    write_eval_csv();
+    write_summary(false);
+    overhead_s_ += seconds_since(t0);
+    progress.evaluation(state_.rows.back(), settings_.total_steps);
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // Checkpoints: serialised into buffer_ at an episode boundary, sealed and written later.
+
+  bool serialize() {
+    const bool with_replay = settings_.replay_in_checkpoint;
+    RunState st = state_;
+    st.episodes_logged = loop_->episodes();
+    st.train_time_s = train_time();
+    st.wall_time_s = wall_time();
+    const std::vector<std::uint8_t> run = encode_run(settings_, st);
+    const std::size_t loop_bytes = Loop::state_bytes(with_replay);
+    layout_ = checkpoint_layout(LearnerT::kStateBytes, loop_bytes, run.size());
+    buffer_.resize(layout_.total);
+    Descriptor d;
+    d.task = Task::kId;
+    d.algo = settings_.algo;
+    d.oracle_use = learner_->config().oracle;
+    d.uncertainty = learner_->config().uncertainty;
+    d.obs = LearnerT::kObs;
+    d.act = LearnerT::kAct;
+    d.hidden = Hidden;
+    d.batch = Batch;
+    d.critics = LearnerT::kCritics;
+    d.replay_capacity = kReplayCapacity;
+    d.with_replay = with_replay;
+    d.env_steps = loop_->env_steps();
+    d.episodes = loop_->episodes();
+    write_checkpoint_frame(buffer_.data(), layout_, d);
+    if (learner_->save(buffer_.data() + layout_.learner_offset, LearnerT::kStateBytes) !=
+            LearnerT::kStateBytes ||
+        loop_->save(buffer_.data() + layout_.loop_offset, loop_bytes, with_replay) != loop_bytes) {
+      std::fprintf(stderr, "ccge train: cannot serialise the checkpoint at step %llu\n",
+                   static_cast<unsigned long long>(loop_->env_steps()));
+      buffered_step_ = -1;
+      return false;
+    }
+    std::memcpy(buffer_.data() + layout_.run_offset, run.data(), run.size());
+    buffered_step_ = static_cast<std::int64_t>(loop_->env_steps());
+    return true;
+  }
+
+  bool write_checkpoint() {
+    if (buffered_step_ < 0) return false;
+    std::fflush(episodes_);  // every episode the checkpoint counts is in episodes.csv first
+    seal_checkpoint(buffer_.data(), layout_);
+    if (std::string e = write_file_atomic(checkpoint_path_, buffer_.data(), layout_.total);
+        !e.empty()) {
+      std::fprintf(stderr, "\nccge train: checkpoint not written: %s\n", e.c_str());
+      return false;
+    }
+    written_step_ = buffered_step_;
+    return true;
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // The run.
+
+  int train() {
+    const std::int64_t total = settings_.total_steps;
+    const std::int64_t window = Task::max_episode_steps(*env_) + 1;
+    const std::int64_t k = settings_.eval_every, c = settings_.checkpoint_every;
+    session_start_ = Clock::now();
+    buffer_.reserve(checkpoint_layout(LearnerT::kStateBytes,
+                                      Loop::state_bytes(settings_.replay_in_checkpoint),
+                                      4096 + (static_cast<std::size_t>(total / k) + 4) * 256)
+                        .total);
+    // The start is an episode boundary: it is the final checkpoint if no other comes.
+    const auto t_start = Clock::now();
+    serialize();
+    if (req_.resume != nullptr) written_step_ = buffered_step_;  // that file is on disk
+    overhead_s_ += seconds_since(t_start);
+
+    Progress progress(total, Task::kId == TaskId::Waypoints);
+    bool interrupted = false, told = false;
+    while (static_cast<std::int64_t>(loop_->env_steps()) < total) {
+      const bool ended = loop_->step();
+      const auto s = static_cast<std::int64_t>(loop_->env_steps());
+      if (ended) log_episode();
+      if (s >= state_.next_eval_step) {
+        state_.next_eval_step = (s / k + 1) * k;
+        record_evaluation(progress);
+      }
+      if (!loop_->in_episode()) {
+        const auto t0 = Clock::now();
+        if (c > 0 && s >= state_.next_checkpoint_step) {
+          state_.next_checkpoint_step = (s / c + 1) * c;
+          if (serialize()) write_checkpoint();
+        } else if (s + window > total || g_stop_requested != 0) {
+          serialize();  // possibly the last boundary of the run
+        }
+        overhead_s_ += seconds_since(t0);
+        if (g_stop_requested != 0) {
+          interrupted = true;
+          break;
+        }
+      } else if (g_stop_requested != 0 && !told) {
+        told = true;
+        progress.finish();
+        std::fprintf(stderr,
+                     "ccge train: stopping at the end of this episode (Ctrl-C again aborts)\n");
+      }
+      if ((s & 63) == 0) progress.tick(s, session_steps_per_second());
+    }
+    const std::int64_t done = static_cast<std::int64_t>(loop_->env_steps());
+    progress.tick(done, session_steps_per_second());
+    if (buffered_step_ >= 0 && buffered_step_ != written_step_) {
+      const auto t0 = Clock::now();
+      write_checkpoint();
+      overhead_s_ += seconds_since(t0);
+    }
+    // The final evaluation (after the checkpoint: a resumed run does not inherit it).
+    if (state_.rows.empty() || static_cast<std::int64_t>(state_.rows.back().step) != done)
+      record_evaluation(progress);
+    progress.finish();
+
+    const std::string source =
+        "ccge train (" + std::string(task_name(Task::kId)) + ", " + algo_name(settings_.algo) +
+        ", seed " + std::to_string(settings_.seed) + ", step " + std::to_string(done) + ")";
+    if (std::string e = write_policy_files(*learner_, req_.out, source); !e.empty()) {
+      std::fprintf(stderr, "ccge train: policy export failed: %s\n", e.c_str());
+      return 1;
+    }
+    if (!write_summary(true, interrupted)) return 1;
+    print_end(done, interrupted);
+    return interrupted ? 130 : 0;
+  }
+
+  bool write_summary(bool finished, bool interrupted = false) {
+    SummaryInfo i;
+    i.settings = &settings_;
+    i.learner = &learner_->config();
+    i.target_entropy = learner_->target_entropy();
+    i.rows = &state_.rows;
+    i.targets_task = Task::kId == TaskId::Waypoints;
+    i.finished = finished;
+    i.interrupted = interrupted;
+    i.steps_done = static_cast<std::int64_t>(loop_->env_steps());
+    i.resumed_from = req_.resume != nullptr ? start_step_ : -1;
+    i.checkpoint_step = written_step_;
+    i.wall_time_s = wall_time();
+    i.train_time_s = train_time();
+    i.session_steps_per_second = session_steps_per_second();
+    i.sessions = state_.sessions;
+    i.dir = req_.out;
+    i.eval_csv = eval_path_;
+    i.episodes_csv = episodes_path_;
+    i.checkpoint = checkpoint_path_;
+    i.policy_bin = req_.out + "/policy.bin";
+    i.policy_hpp = req_.out + "/policy.hpp";
+    i.plot_command = plot_command();
+    const std::string json = summary_json(i);
+    if (std::string e = write_file_atomic(
+            summary_path_, reinterpret_cast<const std::uint8_t*>(json.data()), json.size());
+        !e.empty()) {
+      std::fprintf(stderr, "ccge train: %s\n", e.c_str());
+      return false;
+    }
+    return true;
+  }
+
+  std::string plot_command() const {
+    return "scripts/plot_learning.py " + req_.out + "/learning.png " + req_.out;
+  }
+
+  void print_end(std::int64_t done, bool interrupted) const {
+    const bool targets = Task::kId == TaskId::Waypoints;
+    std::printf("ccge train: %s at step %lld: %lld steps this session in %.1f s (%.0f steps/s)\n",
+                interrupted ? "interrupted" : "done", static_cast<long long>(done),
+                static_cast<long long>(done - start_step_), wall_time() - state_wall_base_,
+                session_steps_per_second());
+    const EvalRow& last = state_.rows.back();
+    std::printf("  final evaluation (%d episodes): %s\n", settings_.eval_episodes,
+                eval_brief(last, targets).c_str());
+    if (const EvalRow* best = best_row(state_.rows, targets))
+      std::printf("  best evaluation at step %llu: %s\n",
+                  static_cast<unsigned long long>(best->step), eval_brief(*best, targets).c_str());
+    std::printf("  eval.csv      %s\n", eval_path_.c_str());
+    std::printf("  episodes.csv  %s\n", episodes_path_.c_str());
+    if (written_step_ >= 0)
+      std::printf("  checkpoint    %s (step %lld; continue: ccge train --resume %s --steps N)\n",
+                  checkpoint_path_.c_str(), static_cast<long long>(written_step_),
+                  req_.out.c_str());
+    std::printf("  policy        %s/policy.bin, %s/policy.hpp\n", req_.out.c_str(),
+                req_.out.c_str());
+    std::printf("  summary       %s\n", summary_path_.c_str());
+    std::printf("  plot          %s\n", plot_command().c_str());
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // Time: wall time of all sessions, and the part spent in training steps (no evaluation,
+  // checkpoint or log writing).
+
+  static double seconds_since(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  }
+  double session_seconds() const { return seconds_since(session_start_); }
+  double wall_time() const { return state_wall_base_ + session_seconds(); }
+  double train_time() const { return state_train_base_ + session_seconds() - overhead_s_; }
+  double session_steps_per_second() const {
+    const double t = session_seconds() - overhead_s_;
+    return t > 0
+               ? static_cast<double>(static_cast<std::int64_t>(loop_->env_steps()) - start_step_) /
+                     t
+               : 0.0;
+  }
+
+  Request& req_;
+  RunSettings& settings_;
+  RunState& state_;
+  std::unique_ptr<Env> env_, eval_env_;
+  std::unique_ptr<Oracle> oracle_;
+  std::unique_ptr<LearnerT> learner_;
+  std::unique_ptr<Loop> loop_;
+  std::FILE* episodes_ = nullptr;
+  std::string eval_path_, episodes_path_, checkpoint_path_, summary_path_;
+  std::vector<std::uint8_t> buffer_;
+  CheckpointLayout layout_{};
+  std::int64_t buffered_step_ = -1, written_step_ = -1, start_step_ = 0;
+  Clock::time_point session_start_ = Clock::now();
+  double overhead_s_ = 0.0;
+  double state_wall_base_ = state_.wall_time_s;
+  double state_train_base_ = state_.train_time_s;
+};
+
+template <typename Task>
+int train_task(Request& request) {
+  int rc = 2;
+  const bool supported =
+      with_sizes(request.settings.hidden, request.settings.batch, [&](auto sizes) {
+        using P = decltype(sizes);
+        auto session = std::make_unique<Session<Task, P::kHidden, P::kBatch>>(request);
+        rc = session->run();
+      });
+  if (!supported) std::fprintf(stderr, "ccge train: unsupported hidden/batch pair\n");
+  return rc;
+}
+
+template <typename Task, int Hidden, int Batch>
+int export_sized(const CheckpointView& v, const std::string& out) {
+  using Env = typename Task::Env;
+  using LearnerT = rl::Learner<float, Env::kObservationSize, Env::kActionSize, Hidden, Batch>;
+  if (v.descriptor.obs != static_cast<std::uint32_t>(LearnerT::kObs) ||
+      v.descriptor.act != static_cast<std::uint32_t>(LearnerT::kAct) ||
+      v.learner_size != LearnerT::kStateBytes) {
+    std::fprintf(stderr, "ccge export: the checkpoint's learner does not fit task %s\n",
+                 task_name(Task::kId));
+    return 1;
+  }
+  auto learner = std::make_unique<LearnerT>();
+  if (const auto e = learner->load(v.learner, v.learner_size); e != LearnerT::LoadError::Ok) {
+    std::fprintf(stderr, "ccge export: learner state: %s\n", LearnerT::describe(e));
+    return 1;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  const std::string source = "ccge export (" + std::string(task_name(Task::kId)) + ", " +
+                             algo_name(v.descriptor.algo) + ", step " +
+                             std::to_string(v.descriptor.env_steps) + ")";
+  if (std::string e = write_policy_files(*learner, out, source); !e.empty()) {
+    std::fprintf(stderr, "ccge export: %s\n", e.c_str());
+    return 1;
+  }
+  std::printf("ccge export: %s/policy.bin and %s/policy.hpp (%s, hidden %d, step %llu)\n",
+              out.c_str(), out.c_str(), task_name(Task::kId), Hidden,
+              static_cast<unsigned long long>(v.descriptor.env_steps));
+  return 0;
+}
+
+template <typename Task>
+int export_task(const CheckpointView& v, const std::string& out) {
+  int rc = 2;
+  with_sizes(static_cast<int>(v.descriptor.hidden), static_cast<int>(v.descriptor.batch),
+             [&](auto sizes) {
+               using P = decltype(sizes);
+               rc = export_sized<Task, P::kHidden, P::kBatch>(v, out);
+             });
+  return rc;
+}
+
+}  // namespace ccge::host::train

@@ -1,0 +1,52 @@
+// The compile-time sizes of `ccge train`: the (hidden, batch) pairs it supports and the replay
+// capacity. Hidden width and batch are template arguments of the learner, so every pair is a
+// separate instantiation (compile time and binary size grow with the list); this list is the
+// one place that names them. To support another pair, add it to SupportedSizes.
+#pragma once
+
+#include <string>
+
+namespace ccge::host::train {
+
+template <int H, int B>
+struct NetSizes {
+  static constexpr int kHidden = H;
+  static constexpr int kBatch = B;
+};
+
+template <typename... Pairs>
+struct SizeList {};
+
+// The first pair is the default.
+using SupportedSizes = SizeList<NetSizes<64, 64>, NetSizes<128, 128>, NetSizes<256, 256>>;
+inline constexpr int kDefaultHidden = 64;
+inline constexpr int kDefaultBatch = 64;
+
+// The paper's replay buffer (transitions).
+inline constexpr int kReplayCapacity = 300000;
+
+// Calls f(NetSizes<H, B>{}) for the supported pair (hidden, batch) and returns true, or
+// returns false when the pair is not supported. f is instantiated for every supported pair.
+template <typename F>
+bool with_sizes(int hidden, int batch, F&& f) {
+  return []<typename... P>(SizeList<P...>, int h, int b, F& fn) {
+    return ((P::kHidden == h && P::kBatch == b ? (fn(P{}), true) : false) || ...);
+  }(SupportedSizes{}, hidden, batch, f);
+}
+
+inline bool sizes_supported(int hidden, int batch) {
+  return with_sizes(hidden, batch, [](auto) {});
+}
+
+// "64/64, 128/128, 256/256" (hidden/batch).
+inline std::string supported_sizes_text() {
+  std::string s;
+  []<typename... P>(SizeList<P...>, std::string& out) {
+    ((out +=
+      (out.empty() ? "" : ", ") + std::to_string(P::kHidden) + "/" + std::to_string(P::kBatch)),
+     ...);
+  }(SupportedSizes{}, s);
+  return s;
+}
+
+}  // namespace ccge::host::train

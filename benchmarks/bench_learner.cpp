@@ -24,12 +24,12 @@
 #include <string>
 #include <type_traits>
 
+#include "calibrated_main.hpp"
 #include "ccge/optim/adam.hpp"
 #include "ccge/rl/learner.hpp"
 #include "ccge/rl/replay.hpp"
 #include "ccge/rl/training.hpp"
 #include "ccge/rng.hpp"
-#include "ccge_host/fp_env.hpp"
 #include "ccge_sim/pendulum.hpp"
 #include "peak_flops.hpp"
 
@@ -501,24 +501,4 @@ BENCHMARK(BM_PendulumSac10k)
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  // As every training thread does (ccge_host/fp_env.hpp): Adam moments of dead units decay
-  // into subnormals otherwise. CCGE_BENCH_SUBNORMALS=1 keeps them, to measure that effect.
-  if (std::getenv("CCGE_BENCH_SUBNORMALS") == nullptr) ccge::host::enable_flush_to_zero();
-  const auto& peak = machine_peak();
-  benchmark::AddCustomContext("peak_gflops", std::to_string(peak.gflops));
-  benchmark::AddCustomContext("peak_isa", peak.isa);
-  benchmark::AddCustomContext("peak_gflops_avx2", std::to_string(peak.gflops_avx2));
-  benchmark::AddCustomContext("peak_gflops_avx512", std::to_string(peak.gflops_avx512));
-#if defined(__AVX512F__)
-  benchmark::AddCustomContext("build_isa", "avx512f");
-#elif defined(__AVX2__) && defined(__FMA__)
-  benchmark::AddCustomContext("build_isa", "avx2+fma");
-#else
-  benchmark::AddCustomContext("build_isa", "sse2");
-#endif
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+int main(int argc, char** argv) { return ccge::bench::run_calibrated_benchmarks(argc, argv); }

@@ -11,9 +11,9 @@
 #include <cstdlib>
 #include <memory>
 
+#include "calibrated_main.hpp"
 #include "ccge/nn/mlp.hpp"
 #include "ccge/optim/adam.hpp"
-#include "ccge_host/fp_env.hpp"
 #include "peak_flops.hpp"
 
 namespace {
@@ -89,25 +89,4 @@ BENCHMARK(BM_MlpForwardBackwardAdamW<256, 256>)->Name("MlpTrainStep/20-256-256-8
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  // As every training thread does (ccge_host/fp_env.hpp): without it the Adam moments of dead
-  // units decay into subnormals and the 64-wide training step slows down ~1.6x.
-  // CCGE_BENCH_SUBNORMALS=1 keeps them, to measure that effect.
-  if (std::getenv("CCGE_BENCH_SUBNORMALS") == nullptr) ccge::host::enable_flush_to_zero();
-  const auto& peak = machine_peak();
-  benchmark::AddCustomContext("peak_gflops", std::to_string(peak.gflops));
-  benchmark::AddCustomContext("peak_isa", peak.isa);
-  benchmark::AddCustomContext("peak_gflops_avx2", std::to_string(peak.gflops_avx2));
-  benchmark::AddCustomContext("peak_gflops_avx512", std::to_string(peak.gflops_avx512));
-#if defined(__AVX512F__)
-  benchmark::AddCustomContext("build_isa", "avx512f");
-#elif defined(__AVX2__) && defined(__FMA__)
-  benchmark::AddCustomContext("build_isa", "avx2+fma");
-#else
-  benchmark::AddCustomContext("build_isa", "sse2");
-#endif
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+int main(int argc, char** argv) { return ccge::bench::run_calibrated_benchmarks(argc, argv); }

@@ -43,17 +43,18 @@ target_link_libraries(test_sim_no_alloc PRIVATE ccge::sim)
 # Learning end to end (SAC on Pendulum, CCGE vs SAC on QuadX-Hover, checkpoint-resume): a
 # minute or so in Release; label "learning".
 add_executable(test_learning test_learning.cpp)
-target_link_libraries(test_learning PRIVATE ccge::core ccge::sim ccge::host GTest::gtest GTest::gtest_main)
+target_link_libraries(test_learning PRIVATE ccge::core ccge::sim ccge::host ccge::host_runtime
+  GTest::gtest GTest::gtest_main)
 ccge_target_warnings(test_learning)
 target_compile_options(test_learning PRIVATE -Wno-double-promotion)
 gtest_discover_tests(test_learning DISCOVERY_MODE PRE_TEST PROPERTIES LABELS learning)
 
-# The two-core runtime's building blocks (issue 5): SPSC queue and parameter snapshot, single-
-# threaded and under concurrent stress, and the host's thread placement and pacer; label
+# The two-core runtime (issue 5): SPSC queue and parameter snapshot, single-threaded and under
+# concurrent stress, the host's thread placement and pacer, and two-core training; label
 # "runtime" (the tsan preset runs only these).
 find_package(Threads REQUIRED)
-add_executable(test_runtime test_runtime.cpp test_host_runtime.cpp)
-target_link_libraries(test_runtime PRIVATE ccge::core ccge::host_runtime Threads::Threads
+add_executable(test_runtime test_runtime.cpp test_host_runtime.cpp test_two_core_training.cpp)
+target_link_libraries(test_runtime PRIVATE ccge::core ccge::host_runtime ccge::sim Threads::Threads
   GTest::gtest GTest::gtest_main)
 ccge_target_warnings(test_runtime)
 target_compile_options(test_runtime PRIVATE -Wno-double-promotion)
@@ -62,3 +63,4 @@ gtest_discover_tests(test_runtime DISCOVERY_MODE PRE_TEST PROPERTIES LABELS runt
 # Separate binary: the control side's queue and snapshot operations allocate nothing
 # (counting_allocator.cpp replaces the global allocator; not built under ThreadSanitizer).
 ccge_add_test(test_runtime_no_alloc test_runtime_no_alloc.cpp counting_allocator.cpp)
+target_link_libraries(test_runtime_no_alloc PRIVATE ccge::host_runtime ccge::sim)

@@ -37,6 +37,35 @@ TEST(Matvec, MatchesLoops) {
   check_matvec<33, 9>();
 }
 
+// Two columns at once: each column against the loops (and so against the batch-1 kernel).
+template <int Out, int In>
+void check_matvec2() {
+  alignas(64) float w[Out * In], b[Out], x[2 * In], y[2 * Out];
+  ccge::Rng rng(Out * 137 + In);
+  for (float& v : w) v = rng.normal();
+  for (float& v : b) v = rng.normal();
+  for (float& v : x) v = rng.normal();
+  ccge::nn::kernels::matvec2_bias<float, Out, In>(w, b, x, y);
+  for (int c = 0; c < 2; ++c)
+    for (int i = 0; i < Out; ++i) {
+      double s = b[i];
+      for (int k = 0; k < In; ++k) s += double(w[i + k * Out]) * x[c * In + k];
+      EXPECT_NEAR(y[c * Out + i], s, 1e-5 * (1 + std::abs(s)))
+          << Out << "x" << In << " column " << c << " row " << i;
+    }
+}
+
+TEST(Matvec, TwoColumnsMatchLoops) {
+  check_matvec2<1, 1>();
+  check_matvec2<2, 64>();
+  check_matvec2<3, 7>();
+  check_matvec2<8, 64>();
+  check_matvec2<64, 28>();
+  check_matvec2<64, 64>();
+  check_matvec2<33, 9>();
+  check_matvec2<256, 256>();
+}
+
 #if defined(__AVX512F__)
 // C(M x N) (+)= A(M x K) * B with B(k, j) = b[k * BK + j * BJ].
 template <int M, int N, int K, bool Transposed, bool Accumulate>

@@ -10,6 +10,7 @@
 #include "ccge/control/quadx_oracle.hpp"
 #include "ccge/rl/training.hpp"
 #include "ccge_host/fp_env.hpp"
+#include "ccge_host/two_core_training.hpp"
 #include "ccge_sim/pendulum.hpp"
 #include "ccge_sim/quadx_tasks.hpp"
 
@@ -63,23 +64,73 @@ TrainingConfig pendulum_training(std::uint64_t seed) {
   return t;
 }
 
+// Best evaluation (every 2000 steps) of SAC on Pendulum over 20k steps: single-threaded, or
+// with the two-core runtime (control loop here, learner on another thread, locked to the same
+// update schedule with the default lead of 8 steps; evaluations while the learner is at rest).
+double pendulum_best(std::uint64_t seed, bool two_core) {
+  ccge::sim::Pendulum env;
+  ccge::rl::NoOracle<1> oracle;
+  auto learner = std::make_unique<PendulumLearner>(pendulum_config(seed));
+  auto loop = std::make_unique<PendulumLoop>(env, oracle, *learner, pendulum_training(seed));
+  using TwoCore = ccge::host::TwoCoreTraining<PendulumLoop>;
+  std::unique_ptr<PendulumLearner> policy;
+  std::unique_ptr<TwoCore> runtime;
+  if (two_core) {
+    ccge::host::TwoCoreOptions o;
+    o.learner_core = -1;  // not pinned: ctest runs other tests alongside
+    policy = std::make_unique<PendulumLearner>(*learner);
+    runtime = std::make_unique<TwoCore>(*loop, *learner, *policy, o);
+    runtime->start();
+  }
+  double best = -1e9;
+  for (int step = 1; step <= 20000; ++step) {
+    if (two_core)
+      runtime->step();
+    else
+      loop->step();
+    if (step % 2000 == 0) {
+      if (two_core) runtime->pause();
+      best = std::max(best, evaluate<ccge::sim::Pendulum>(*learner, 10));
+      if (two_core) runtime->resume();
+    }
+  }
+  if (two_core) {
+    runtime->stop();
+    EXPECT_EQ(runtime->stats().queue_drops, 0u);
+    EXPECT_EQ(learner->stats().updates, 19001u);  // the single-threaded schedule's count
+  }
+  return best;
+}
+
 TEST(Learning, SacSolvesPendulumWithin20kSteps) {
   ccge::host::enable_flush_to_zero();
   int solved = 0;
   for (std::uint64_t seed = 1; seed <= 5; ++seed) {
-    ccge::sim::Pendulum env;
-    ccge::rl::NoOracle<1> oracle;
-    auto learner = std::make_unique<PendulumLearner>(pendulum_config(seed));
-    auto loop = std::make_unique<PendulumLoop>(env, oracle, *learner, pendulum_training(seed));
-    double best = -1e9;
-    for (int step = 1; step <= 20000; ++step) {
-      loop->step();
-      if (step % 2000 == 0) best = std::max(best, evaluate<ccge::sim::Pendulum>(*learner, 10));
-    }
+    const double best = pendulum_best(seed, false);
     std::printf("seed %d: best evaluation return %.1f\n", static_cast<int>(seed), best);
     solved += best > -200.0 ? 1 : 0;
   }
   EXPECT_GE(solved, 4);
+}
+
+// Two-core training reaches the return of single-threaded training (issue 5): the same
+// criterion (4 of 5 seeds above -200), and a mean best return within 10 of it.
+TEST(Learning, TwoCorePendulumReachesTheSingleThreadedReturn) {
+  ccge::host::enable_flush_to_zero();
+  int solved = 0;
+  double single_sum = 0.0, two_sum = 0.0;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const double single = pendulum_best(seed, false);
+    const double two = pendulum_best(seed, true);
+    std::printf("seed %d: best evaluation return single-threaded %.1f, two-core %.1f\n",
+                static_cast<int>(seed), single, two);
+    solved += two > -200.0 ? 1 : 0;
+    single_sum += single;
+    two_sum += two;
+  }
+  std::printf("mean best: single-threaded %.1f, two-core %.1f\n", single_sum / 5, two_sum / 5);
+  EXPECT_GE(solved, 4);
+  EXPECT_NEAR(two_sum / 5, single_sum / 5, 10.0);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -1,14 +1,19 @@
 // The control side's runtime operations allocate nothing: pushing transitions into the SPSC
 // queue (including when it is full and drops), polling the parameter snapshot (nothing new,
-// a pick-up, a refused corrupt publication), and the learner side's pops and publications.
+// a pick-up, a refused corrupt publication), and the learner side's pops and publications;
+// and two-core training as a whole (both threads: steps, hand-overs, pick-ups, updates,
+// publications, pause and resume).
 // Separate binary: it links counting_allocator.cpp, which replaces the global allocator.
 #include <gtest/gtest.h>
 
 #include <array>
 #include <memory>
 
+#include "ccge/rl/training.hpp"
 #include "ccge/runtime/snapshot.hpp"
 #include "ccge/runtime/spsc_queue.hpp"
+#include "ccge_host/two_core_training.hpp"
+#include "ccge_sim/pendulum.hpp"
 #include "counting_allocator.hpp"
 
 namespace {
@@ -62,6 +67,46 @@ TEST(RuntimeNoAlloc, QueueAndSnapshotOperationsDoNotAllocate) {
   EXPECT_EQ(updated, 8);  // 10 publications, one refused as corrupt, the last not yet polled
   EXPECT_EQ(corrupt, 1);
   EXPECT_EQ(delivered + static_cast<int>(queue->drops()), 1000);
+#endif
+}
+
+TEST(RuntimeNoAlloc, TwoCoreTrainingDoesNotAllocate) {
+#if !CCGE_COUNTING_ALLOCATOR
+  GTEST_SKIP() << "allocation counting is off under AddressSanitizer";
+#else
+  using Learner = ccge::rl::Learner<float, 3, 1, 16, 16>;
+  using Loop = ccge::rl::TrainingLoop<ccge::sim::Pendulum, ccge::rl::NoOracle<1>, Learner, 2048>;
+  using Runtime = ccge::host::TwoCoreTraining<Loop, 256>;
+  ccge::rl::LearnerConfig c;
+  c.oracle = ccge::rl::OracleUse::Off;
+  ccge::rl::TrainingConfig t;
+  t.learning_starts = 200;
+  t.random_steps = 20;
+  ccge::sim::Pendulum env;
+  ccge::rl::NoOracle<1> oracle;
+  auto learner = std::make_unique<Learner>(c);
+  auto loop = std::make_unique<Loop>(env, oracle, *learner, t);
+  auto policy = std::make_unique<Learner>(*learner);
+  for (const auto work : {ccge::host::LearnerWork::Locked, ccge::host::LearnerWork::Free}) {
+    ccge::host::TwoCoreOptions o;
+    o.work = work;
+    o.learner_core = -1;
+    auto runtime = std::make_unique<Runtime>(*loop, *learner, *policy, o);
+    runtime->start();  // creating the thread allocates; counting starts after
+    long allocations = 0;
+    {
+      CountAllocations counter;
+      for (int i = 0; i < 800; ++i) runtime->step();
+      runtime->pause();
+      runtime->resume();
+      for (int i = 0; i < 200; ++i) runtime->step();
+      runtime->pause();
+      allocations = counter.count();
+    }
+    EXPECT_EQ(allocations, 0) << ccge::host::learner_work_name(work);
+    EXPECT_GT(runtime->stats().updates, 0u);
+    runtime->stop();
+  }
 #endif
 }
 

@@ -7,10 +7,20 @@ target_include_directories(ccge_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ccge_host PUBLIC ccge::core)
 ccge_target_warnings(ccge_host)
 
+# The two-core runtime's host side (issue 5): thread placement, real-time scheduling where
+# permitted, the monotonic clock and the absolute-deadline pacer. A library of its own so that
+# users of ccge::host do not link pthreads for it.
+find_package(Threads REQUIRED)
+add_library(ccge_host_runtime STATIC src/runtime.cpp)
+add_library(ccge::host_runtime ALIAS ccge_host_runtime)
+target_include_directories(ccge_host_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ccge_host_runtime PUBLIC ccge::core Threads::Threads)
+ccge_target_warnings(ccge_host_runtime)
+
 add_executable(ccge src/main.cpp src/demo.cpp src/fly.cpp
   src/train.cpp src/checkpoint.cpp src/train_report.cpp
   src/train_waypoints.cpp src/train_hover.cpp src/train_pendulum.cpp)
-target_link_libraries(ccge PRIVATE ccge::host ccge::sim CLI11::CLI11)
+target_link_libraries(ccge PRIVATE ccge::host ccge::host_runtime ccge::sim CLI11::CLI11)
 ccge_target_warnings(ccge)
 
 # The command-line tool, end to end: flying the oracle writes a trajectory; bad input is refused.
@@ -31,6 +41,18 @@ add_test(NAME ccge_train_waypoints_ccge
   COMMAND ccge train --task waypoints --algo ccge --steps 3000 --eval-every 1000
           --eval-episodes 5 --out ${_train_dir}/waypoints)
 set_tests_properties(ccge_train_waypoints_ccge PROPERTIES FIXTURES_SETUP ccge_train_runs)
+# Two-core runtime (issue 5): control loop and learner on two threads (cores 0 and 1; where a
+# core is missing the thread runs unpinned and says so), then a resume of that run with the
+# single-core runtime.
+add_test(NAME ccge_train_pendulum_two_core
+  COMMAND ccge train --task pendulum --algo sac --steps 3000 --eval-every 1000 --runtime two-core
+          --out ${_train_dir}/pendulum-two-core)
+set_tests_properties(ccge_train_pendulum_two_core PROPERTIES
+  PASS_REGULAR_EXPRESSION "two-core runtime: .*locked")
+add_test(NAME ccge_train_pendulum_two_core_resume
+  COMMAND ccge train --resume ${_train_dir}/pendulum-two-core --steps 4000 --runtime single-core)
+set_tests_properties(ccge_train_pendulum_two_core_resume PROPERTIES
+  DEPENDS ccge_train_pendulum_two_core PASS_REGULAR_EXPRESSION "done at step 4000")
 # Refused at start-up with a message (non-zero exit).
 add_test(NAME ccge_train_rejects_bad_lambda
   COMMAND ccge train --task waypoints --lambda -1 --steps 10 --out ${_train_dir}/rejected)
@@ -41,8 +63,11 @@ add_test(NAME ccge_train_rejects_pendulum_ccge
   COMMAND ccge train --task pendulum --algo ccge --steps 10 --out ${_train_dir}/rejected)
 add_test(NAME ccge_train_rejects_flags_on_resume
   COMMAND ccge train --resume ${_train_dir}/pendulum --seed 7)
+add_test(NAME ccge_train_rejects_two_core_flags_without_two_core
+  COMMAND ccge train --task pendulum --algo sac --steps 10 --max-lead 4 --out ${_train_dir}/rejected)
 set_tests_properties(ccge_train_rejects_bad_lambda ccge_train_rejects_unsupported_sizes
-  ccge_train_rejects_pendulum_ccge ccge_train_rejects_flags_on_resume PROPERTIES WILL_FAIL TRUE)
+  ccge_train_rejects_pendulum_ccge ccge_train_rejects_flags_on_resume
+  ccge_train_rejects_two_core_flags_without_two_core PROPERTIES WILL_FAIL TRUE)
 # A damaged checkpoint (flipped bytes, truncation) is refused by resume and export, and
 # nothing in the run directory changes.
 add_test(NAME ccge_train_corrupt_checkpoint
@@ -68,13 +93,3 @@ if(CCGE_SYSTEM_PYTHON)
   set_tests_properties(ccge_plot_learning PROPERTIES FIXTURES_REQUIRED ccge_train_runs
     PASS_REGULAR_EXPRESSION "wrote .*learning.png")
 endif()
-
-# The two-core runtime's host side (issue 5): thread placement, real-time scheduling where
-# permitted, the monotonic clock and the absolute-deadline pacer. A library of its own so that
-# users of ccge::host do not link pthreads for it.
-find_package(Threads REQUIRED)
-add_library(ccge_host_runtime STATIC src/runtime.cpp)
-add_library(ccge::host_runtime ALIAS ccge_host_runtime)
-target_include_directories(ccge_host_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ccge_host_runtime PUBLIC ccge::core Threads::Threads)
-ccge_target_warnings(ccge_host_runtime)

@@ -78,7 +78,8 @@ std::int64_t monotonic_ns() noexcept {
   return static_cast<std::int64_t>(t.tv_sec) * 1000000000 + t.tv_nsec;
 }
 
-Pacer::Pacer(std::int64_t period_ns) noexcept : period_(period_ns > 0 ? period_ns : 1) {}
+Pacer::Pacer(std::int64_t period_ns, std::int64_t spin_ns) noexcept
+    : period_(period_ns > 0 ? period_ns : 1), spin_(spin_ns > 0 ? spin_ns : 0) {}
 
 void Pacer::start() noexcept { next_ = monotonic_ns() + period_; }
 
@@ -95,12 +96,17 @@ bool Pacer::wait() noexcept {
     next_ += passed * period_;
     return false;
   }
-  timespec t{};
-  t.tv_sec = static_cast<time_t>(next_ / 1000000000);
-  t.tv_nsec = static_cast<long>(next_ % 1000000000);
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) == EINTR) {
+  const std::int64_t wake_at = next_ - spin_;
+  if (wake_at > now) {
+    timespec t{};
+    t.tv_sec = static_cast<time_t>(wake_at / 1000000000);
+    t.tv_nsec = static_cast<long>(wake_at % 1000000000);
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) == EINTR) {
+    }
   }
-  const std::int64_t woke = monotonic_ns() - next_;
+  std::int64_t t_now = monotonic_ns();
+  while (t_now < next_) t_now = monotonic_ns();  // the spin (none when spin_ is 0)
+  const std::int64_t woke = t_now - next_;
   if (woke > worst_wakeup_) worst_wakeup_ = woke;
   next_ += period_;
   return true;

@@ -46,6 +46,15 @@ struct TrainOptions {
   std::string resume;
   int hidden = train::kDefaultHidden;
   int batch = train::kDefaultBatch;
+  // How the session runs (may be given with --resume).
+  std::string runtime = "single-core";
+  bool free_learner = false;
+  int max_lead = 8;
+  int publish_every = 1;
+  double control_rate = 0.0;
+  int rt_priority = 0;
+  int control_core = -1;
+  int learner_core = -1;
 };
 
 struct ExportOptions {
@@ -153,14 +162,53 @@ bool read_checkpoint(const std::string& where, std::string& file_path, std::stri
   return true;
 }
 
+// The session's runtime from the flags (checked: flags that need two-core).
+bool runtime_settings(const CLI::App& cmd, const TrainOptions& o, train::RuntimeSettings& r,
+                      std::string& error) {
+  r.mode = o.runtime == "two-core" ? train::RuntimeMode::TwoCore : train::RuntimeMode::SingleCore;
+  const bool two = r.mode == train::RuntimeMode::TwoCore;
+  if (!two)
+    for (const char* flag : {"--max-lead", "--free-learner", "--publish-every", "--learner-core"})
+      if (cmd.count(flag) > 0) {
+        error = std::string(flag) + " needs --runtime two-core";
+        return false;
+      }
+  if (o.free_learner && cmd.count("--max-lead") > 0) {
+    error = "--max-lead has no meaning with --free-learner (the control loop never waits)";
+    return false;
+  }
+  r.free_learner = o.free_learner;
+  r.max_lead = o.max_lead;
+  r.publish_every = o.publish_every;
+  r.control_rate_hz = o.control_rate;
+  r.rt_priority = o.rt_priority;
+  r.control_core = o.control_core >= 0 ? o.control_core : two ? 0 : -1;
+  r.learner_core = o.learner_core >= 0 ? o.learner_core : two ? 1 : -1;
+  if (two && r.control_core == r.learner_core) {
+    error = "--control-core and --learner-core must differ";
+    return false;
+  }
+  return true;
+}
+
+bool is_runtime_flag(const std::string& name) {
+  for (const char* f : {"--runtime", "--max-lead", "--free-learner", "--publish-every",
+                        "--control-rate", "--rt-priority", "--control-core", "--learner-core"})
+    if (name == f) return true;
+  return false;
+}
+
 int resume_run(const CLI::App& cmd, const TrainOptions& o) {
   for (const CLI::Option* opt : cmd.get_options()) {
     if (opt->count() == 0) continue;
     const std::string name = opt->get_name();
-    if (name == "--resume" || name == "--steps" || name == "--help") continue;
+    if (name == "--resume" || name == "--steps" || name == "--help" || is_runtime_flag(name))
+      continue;
     return fail("--resume continues a run with the configuration in its checkpoint; " + name +
-                " cannot be given with it (only --steps, the new total)");
+                " cannot be given with it (only --steps, the new total, and the runtime flags)");
   }
+  train::RuntimeSettings runtime;
+  if (std::string e; !runtime_settings(cmd, o, runtime, e)) return fail(e);
   std::string path, dir;
   std::vector<std::uint8_t> bytes;
   train::CheckpointView view;
@@ -177,6 +225,7 @@ int resume_run(const CLI::App& cmd, const TrainOptions& o) {
   r.state.sessions += 1;
   r.out = dir;
   r.resume = &view;
+  r.runtime = runtime;
   return dispatch(r);
 }
 
@@ -242,7 +291,35 @@ CLI::App* add_train_command(CLI::App& app) {
   c->add_flag("--no-replay-in-checkpoint", o.no_replay_in_checkpoint,
               "leave the replay store out of checkpoints (smaller; a resume is then not exact)");
   c->add_option("--resume", o.resume,
-                "continue the run in DIR from DIR/checkpoint.bin (only --steps may be given)");
+                "continue the run in DIR from DIR/checkpoint.bin (only --steps and the runtime "
+                "flags may be given)");
+  c->add_option("--runtime", o.runtime,
+                "single-core: each step followed by its updates, on one thread (exactly "
+                "reproducible); two-core: control loop and learner on two cores")
+      ->check(CLI::IsMember({"single-core", "two-core"}));
+  c->add_option("--max-lead", o.max_lead,
+                "two-core: steps the control loop may run ahead of the learner (the staleness "
+                "of the parameters it acts with)")
+      ->check(CLI::Range(1, 1024));
+  c->add_flag("--free-learner", o.free_learner,
+              "two-core: the learner updates continuously on what has arrived and the control "
+              "loop never waits for it (ignores --updates-per-step and --max-lead)");
+  c->add_option("--publish-every", o.publish_every,
+                "two-core: learner updates between parameter publications")
+      ->check(CLI::Range(1, 1000000));
+  c->add_option("--control-rate", o.control_rate,
+                "pace the control loop at this rate in Hz, on absolute deadlines (0: as fast as "
+                "possible)")
+      ->check(CLI::Range(0.0, 100000.0));
+  c->add_option("--rt-priority", o.rt_priority,
+                "SCHED_FIFO priority for the control thread where permitted (0: do not ask)")
+      ->check(CLI::Range(0, 99));
+  c->add_option("--control-core", o.control_core,
+                "core of the control thread (-1: core 0 with --runtime two-core, else not pinned)")
+      ->check(CLI::Range(-1, 1023));
+  c->add_option("--learner-core", o.learner_core,
+                "two-core: core of the learner thread (-1: core 1)")
+      ->check(CLI::Range(-1, 1023));
   return c;
 }
 
@@ -294,6 +371,8 @@ int run_train(const CLI::App& cmd) {
   if (cmd.count("--sample-seed") == 0) t.sample_seed = rl::episode_seed(o.seed, 0x5A);
   s.training = t;
 
+  train::RuntimeSettings runtime;
+  if (std::string e; !runtime_settings(cmd, o, runtime, e)) return fail(e);
   if (const char* e = c.error()) return fail(explain(e, c, t));
   if (const char* e = t.error()) return fail(explain(e, c, t));
   if (const char* e = task_config_error(s.task))
@@ -307,6 +386,7 @@ int run_train(const CLI::App& cmd) {
   r.settings = s;
   r.learner = c;
   r.out = o.out;
+  r.runtime = runtime;
   return dispatch(r);
 }
 

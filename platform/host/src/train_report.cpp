@@ -325,6 +325,35 @@ std::string summary_json(const SummaryInfo& i) {
   j.num("wall_time_s", i.wall_time_s);
   j.num("train_time_s", i.train_time_s);
   j.num("steps_per_second", i.session_steps_per_second);
+  if (i.runtime != nullptr) {
+    const RuntimeReport& r = *i.runtime;
+    j.begin("runtime");
+    j.str("mode", r.mode);
+    j.num("control_rate_hz", r.control_rate_hz);
+    j.uinteger("deadline_misses", r.deadline_misses);
+    j.str("control_thread", r.control_thread);
+    j.num("steps_per_second", r.steps_per_second);
+    j.num("updates_per_second", r.updates_per_second);
+    if (r.mode == "two-core") {
+      j.str("learner_work", r.learner_work);
+      j.integer("max_lead", r.max_lead);
+      j.integer("publish_every", r.publish_every);
+      j.str("learner_thread", r.learner_thread);
+      j.uinteger("parameter_pickups", r.pickups);
+      j.uinteger("corrupt_pickups", r.corrupt_pickups);
+      j.uinteger("queue_drops", r.queue_drops);
+      j.uinteger("lead_waits", r.lead_waits);
+      j.uinteger("learner_updates", r.learner_updates);
+      j.uinteger("publications", r.publications);
+      j.num("mean_parameter_age_updates", r.mean_age_updates);
+      j.num("max_parameter_age_updates", r.max_age_updates);
+      j.num("mean_parameter_age_us", r.mean_age_us);
+      j.num("max_parameter_age_us", r.max_age_us);
+      j.num("mean_lag_steps", r.mean_lag_steps);
+      j.num("max_lag_steps", r.max_lag_steps);
+    }
+    j.end();
+  }
   j.integer("evaluations", static_cast<long long>(i.rows->size()));
   row_json(j, "final_eval", i.rows->empty() ? nullptr : &i.rows->back());
   row_json(j, "best_eval", best_row(*i.rows, i.targets_task));

@@ -53,6 +53,22 @@ class Progress {
   double rate_ = 0.0;
 };
 
+// How the session ran (summary.json "runtime"): the mode and, for two-core, what crossed
+// between the threads.
+struct RuntimeReport {
+  std::string mode = "single-core";
+  std::string learner_work;  // two-core: locked, free
+  int max_lead = 0, publish_every = 0;
+  double control_rate_hz = 0.0;
+  std::uint64_t deadline_misses = 0;
+  std::string control_thread, learner_thread;
+  std::uint64_t pickups = 0, corrupt_pickups = 0, queue_drops = 0, lead_waits = 0;
+  std::uint64_t learner_updates = 0, publications = 0;
+  double mean_age_updates = 0, max_age_updates = 0, mean_age_us = 0, max_age_us = 0;
+  double mean_lag_steps = 0, max_lag_steps = 0;
+  double steps_per_second = 0, updates_per_second = 0;  // this session, training time
+};
+
 struct SummaryInfo {
   const RunSettings* settings = nullptr;
   const rl::LearnerConfig* learner = nullptr;
@@ -69,6 +85,7 @@ struct SummaryInfo {
   double session_steps_per_second = 0;
   std::uint32_t sessions = 1;
   std::string dir, eval_csv, episodes_csv, checkpoint, policy_bin, policy_hpp, plot_command;
+  const RuntimeReport* runtime = nullptr;
 };
 std::string summary_json(const SummaryInfo& info);
 

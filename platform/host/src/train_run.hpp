@@ -17,6 +17,8 @@
 #include "ccge_host/file_io.hpp"
 #include "ccge_host/fp_env.hpp"
 #include "ccge_host/policy_export.hpp"
+#include "ccge_host/runtime.hpp"
+#include "ccge_host/two_core_training.hpp"
 #include "checkpoint.hpp"
 #include "train_dispatch.hpp"
 #include "train_report.hpp"
@@ -53,6 +55,7 @@ class Session {
   using Oracle = typename Task::Oracle;
   using LearnerT = rl::Learner<float, Env::kObservationSize, Env::kActionSize, Hidden, Batch>;
   using Loop = rl::TrainingLoop<Env, Oracle, LearnerT, kReplayCapacity>;
+  using TwoCore = TwoCoreTraining<Loop>;
   using Clock = std::chrono::steady_clock;
 
   explicit Session(Request& request)
@@ -82,6 +85,8 @@ class Session {
     }
     if (!open_logs(resume)) return 1;
     start_step_ = static_cast<std::int64_t>(loop_->env_steps());
+    start_updates_ = learner_->stats().updates;
+    if (!start_runtime()) return 2;
     print_start(resume);
     const int rc = train();
     std::fclose(episodes_);
@@ -123,6 +128,87 @@ class Session {
                    "ccge train: note: the checkpoint holds no replay store; the resumed run starts "
                    "with an empty one and will differ from an uninterrupted run\n");
     return true;
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // Runtime: the thread placement, the pacer, and in two-core mode the learner thread with its
+  // acting copy on this (the control) thread.
+
+  bool start_runtime() {
+    const RuntimeSettings& rt = req_.runtime;
+    control_setup_ = setup_current_thread(rt.control_core, rt.rt_priority);
+    if (rt.control_rate_hz > 0.0)
+      pacer_ = std::make_unique<Pacer>(static_cast<std::int64_t>(1e9 / rt.control_rate_hz + 0.5));
+    if (rt.mode != RuntimeMode::TwoCore) return true;
+    TwoCoreOptions o;
+    o.work = rt.free_learner ? LearnerWork::Free : LearnerWork::Locked;
+    o.max_lead = rt.max_lead;
+    o.publish_every = rt.publish_every;
+    o.learner_core = rt.learner_core;
+    o.acting_seed = rl::episode_seed(settings_.seed ^ 0xAC7ULL, state_.sessions);
+    if (const char* e = TwoCore::error(o)) {
+      std::fprintf(stderr, "ccge train: two-core runtime: %s\n", e);
+      return false;
+    }
+    policy_ = std::make_unique<LearnerT>(*learner_);  // the acting copy (same configuration)
+    two_core_ = std::make_unique<TwoCore>(*loop_, *learner_, *policy_, o);
+    two_core_->start();
+    return true;
+  }
+
+  bool step() {
+    if (pacer_ != nullptr) pacer_->wait();
+    return two_core_ != nullptr ? two_core_->step() : loop_->step();
+  }
+
+  // While alive, the learner thread is at rest (two-core), so the learner and the replay store
+  // may be read here: evaluations and checkpoints.
+  struct LearnerAtRest {
+    explicit LearnerAtRest(TwoCore* t) : two_core(t) {
+      if (two_core != nullptr) two_core->pause();
+    }
+    ~LearnerAtRest() {
+      if (two_core != nullptr) two_core->resume();
+    }
+    LearnerAtRest(const LearnerAtRest&) = delete;
+    LearnerAtRest& operator=(const LearnerAtRest&) = delete;
+    TwoCore* two_core;
+  };
+
+  void fill_runtime_report() {
+    RuntimeReport& r = runtime_report_;
+    const RuntimeSettings& rt = req_.runtime;
+    char buf[256];
+    r.mode = rt.mode == RuntimeMode::TwoCore ? "two-core" : "single-core";
+    r.control_rate_hz = rt.control_rate_hz;
+    r.deadline_misses = pacer_ != nullptr ? pacer_->misses() : 0;
+    r.control_thread = describe(control_setup_, buf, sizeof buf);
+    const double t = session_seconds() - overhead_s_;
+    const double steps =
+        static_cast<double>(static_cast<std::int64_t>(loop_->env_steps()) - start_step_);
+    r.steps_per_second = t > 0 ? steps / t : 0.0;
+    std::uint64_t updates = learner_->stats().updates - start_updates_;
+    if (two_core_ != nullptr) {
+      const TwoCoreStats st = two_core_->stats();
+      r.learner_work = learner_work_name(two_core_->options().work);
+      r.max_lead = two_core_->options().max_lead;
+      r.publish_every = two_core_->options().publish_every;
+      r.learner_thread = describe(st.learner_thread, buf, sizeof buf);
+      r.pickups = st.pickups;
+      r.corrupt_pickups = st.corrupt;
+      r.queue_drops = st.queue_drops;
+      r.lead_waits = st.lead_waits;
+      r.learner_updates = st.updates;
+      r.publications = st.publications;
+      r.mean_age_updates = st.mean_age_updates;
+      r.max_age_updates = st.max_age_updates;
+      r.mean_age_us = st.mean_age_us;
+      r.max_age_us = st.max_age_us;
+      r.mean_lag_steps = st.mean_lag_steps;
+      r.max_lag_steps = st.max_lag_steps;
+      updates = st.updates;
+    }
+    r.updates_per_second = t > 0 ? static_cast<double>(updates) / t : 0.0;
   }
 
   // ---------------------------------------------------------------------------------------
@@ -201,6 +287,20 @@ class Session {
     std::printf(", hidden %d, batch %d, seed %llu, %lld steps -> %s\n", Hidden, Batch,
                 static_cast<unsigned long long>(settings_.seed),
                 static_cast<long long>(settings_.total_steps), req_.out.c_str());
+    char control[256], learner[256];
+    describe(control_setup_, control, sizeof control);
+    if (two_core_ != nullptr) {
+      const TwoCoreOptions& o = two_core_->options();
+      describe(two_core_->stats().learner_thread, learner, sizeof learner);
+      std::printf("ccge train: two-core runtime: control on %s; learner on %s, %s", control,
+                  learner, learner_work_name(o.work));
+      if (o.work == LearnerWork::Locked) std::printf(" (at most %d steps ahead)", o.max_lead);
+      std::printf(", publishing every %d update(s)\n", o.publish_every);
+    } else if (control_setup_.core >= 0 || control_setup_.priority > 0) {
+      std::printf("ccge train: single-core runtime on %s\n", control);
+    }
+    if (pacer_ != nullptr)
+      std::printf("ccge train: control loop paced at %g Hz\n", req_.runtime.control_rate_hz);
     if (resume)
       std::printf("ccge train: resumed from the checkpoint at step %lld (%zu evaluations so far)\n",
                   static_cast<long long>(start_step_), state_.rows.size());
@@ -278,6 +378,7 @@ class Session {
   // Runs an evaluation now and records it (eval.csv rewritten, summary refreshed).
   void record_evaluation(Progress& progress) {
     const auto t0 = Clock::now();
+    LearnerAtRest at_rest(two_core_.get());
     state_.rows.push_back(evaluate());
     write_eval_csv();
     write_summary(false);
@@ -289,6 +390,7 @@ class Session {
   // Checkpoints: serialised into buffer_ at an episode boundary, sealed and written later.
 
   bool serialize() {
+    LearnerAtRest at_rest(two_core_.get());
     const bool with_replay = settings_.replay_in_checkpoint;
     RunState st = state_;
     st.episodes_logged = loop_->episodes();
@@ -359,8 +461,10 @@ class Session {
 
     Progress progress(total, Task::kId == TaskId::Waypoints);
     bool interrupted = false, told = false;
+    if (pacer_ != nullptr) pacer_->start();
     while (static_cast<std::int64_t>(loop_->env_steps()) < total) {
-      const bool ended = loop_->step();
+      const double overhead_before = overhead_s_;
+      const bool ended = step();
       const auto s = static_cast<std::int64_t>(loop_->env_steps());
       if (ended) log_episode();
       if (s >= state_.next_eval_step) {
@@ -387,9 +491,13 @@ class Session {
                      "ccge train: stopping at the end of this episode (Ctrl-C again aborts)\n");
       }
       if ((s & 63) == 0) progress.tick(s, session_steps_per_second());
+      // After an evaluation or a checkpoint the real-time schedule starts afresh: the pause is
+      // not a missed deadline of the control loop.
+      if (pacer_ != nullptr && overhead_s_ != overhead_before) pacer_->start();
     }
     const std::int64_t done = static_cast<std::int64_t>(loop_->env_steps());
     progress.tick(done, session_steps_per_second());
+    if (two_core_ != nullptr) two_core_->stop();  // every transition taken in and learned from
     if (buffered_step_ >= 0 && buffered_step_ != written_step_) {
       const auto t0 = Clock::now();
       write_checkpoint();
@@ -435,6 +543,8 @@ class Session {
     i.policy_bin = req_.out + "/policy.bin";
     i.policy_hpp = req_.out + "/policy.hpp";
     i.plot_command = plot_command();
+    fill_runtime_report();
+    i.runtime = &runtime_report_;
     const std::string json = summary_json(i);
     if (std::string e = write_file_atomic(
             summary_path_, reinterpret_cast<const std::uint8_t*>(json.data()), json.size());
@@ -498,6 +608,12 @@ class Session {
   std::unique_ptr<Oracle> oracle_;
   std::unique_ptr<LearnerT> learner_;
   std::unique_ptr<Loop> loop_;
+  std::unique_ptr<LearnerT> policy_;  // two-core: the acting copy
+  std::unique_ptr<TwoCore> two_core_;
+  std::unique_ptr<Pacer> pacer_;
+  ThreadSetup control_setup_{};
+  RuntimeReport runtime_report_{};
+  std::uint64_t start_updates_ = 0;
   std::FILE* episodes_ = nullptr;
   std::string eval_path_, episodes_path_, checkpoint_path_, summary_path_;
   std::vector<std::uint8_t> buffer_;

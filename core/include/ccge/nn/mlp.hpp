@@ -357,6 +357,11 @@ class Mlp {
     if constexpr (Batch == 1) {
       kernels::matvec_bias<T, kOut<L>, kIn<L>>(weight<L>().data(), bias<L>().data(),
                                                layer_input<L>(ws).data(), y.data());
+    } else if constexpr (Batch == 2) {
+      // Latency-bound at this width: the GEMM's tiles are mostly empty; two matrix-vector
+      // products sharing their weight loads are faster (bench_learner ActPart).
+      kernels::matvec2_bias<T, kOut<L>, kIn<L>>(weight<L>().data(), bias<L>().data(),
+                                                layer_input<L>(ws).data(), y.data());
     } else {
       // Start from the bias: the product accumulates into y, which saves a pass over it.
       y = bias<L>().template replicate<1, Batch>();

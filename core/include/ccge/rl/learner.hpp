@@ -212,6 +212,38 @@ class Learner {
   Rng& rng() noexcept { return rng_; }
 
   // ---------------------------------------------------------------------------------------
+  // Rollout parameters: what a copy of the learner acting elsewhere (the control thread of the
+  // two-core runtime, another core of a flight controller) needs from it to act: the actor,
+  // the critics (the CCGE decision) and the uncertainty offsets, as one flat float array.
+  // Optimizers, targets, alpha and statistics are not part of it. Make the acting copy by
+  // copying the learner once (same configuration), then import() publications into it.
+
+  static constexpr std::size_t kRolloutParams =
+      static_cast<std::size_t>(Actor::kParams) +
+      static_cast<std::size_t>(Critics) * static_cast<std::size_t>(Critic::kParams) +
+      static_cast<std::size_t>(Critics);
+
+  void export_rollout_parameters(T* out) const noexcept {
+    for (int i = 0; i < Actor::kParams; ++i) *out++ = actor_.data()[i];
+    for (int c = 0; c < Critics; ++c)
+      for (int i = 0; i < Critic::kParams; ++i) *out++ = critics_[c].data()[i];
+    for (int c = 0; c < Critics; ++c) *out++ = offsets_[c];
+  }
+  void import_rollout_parameters(const T* in) noexcept {
+    for (int i = 0; i < Actor::kParams; ++i) actor_.data()[i] = *in++;
+    for (int c = 0; c < Critics; ++c)
+      for (int i = 0; i < Critic::kParams; ++i) critics_[c].data()[i] = *in++;
+    for (int c = 0; c < Critics; ++c) offsets_[c] = *in++;
+  }
+  // Takes over the rollout counters (decisions, oracle decisions, rejected observations) of
+  // the copy that acted, so that statistics and checkpoints of the learner count its rollouts.
+  void set_rollout_counts(const LearnerStats& acting) noexcept {
+    stats_.decisions = acting.decisions;
+    stats_.oracle_decisions = acting.oracle_decisions;
+    stats_.rejected_observations = acting.rejected_observations;
+  }
+
+  // ---------------------------------------------------------------------------------------
   // Rollout.
 
   // Training decision: samples a ~ pi(.|s) and, with guidance on, executes oracle_action
@@ -266,20 +298,22 @@ class Learner {
   // The CCGE decision for one state and a pair of actions (no statistics touched).
   GuidanceDecision<T> decide_one(const T* observation, const T* policy_action,
                                  const T* oracle_action) noexcept {
-    // Two batch-1 passes per critic: the batch-1 kernel is throughput-bound, a batch of two
-    // columns through the GEMM path is latency-bound and costs about three batch-1 passes.
+    // One batch-2 pass per critic: columns (s, a_pi) and (s, a_oracle). Batch 2 runs through
+    // the paired matrix-vector kernel (kernels::matvec2_bias), which loads each weight once.
     auto in = decision_ws_.input();
-    for (int i = 0; i < ObsSize; ++i) in(i, 0) = observation[i];
+    for (int i = 0; i < ObsSize; ++i) in(i, 0) = in(i, 1) = observation[i];
+    for (int i = 0; i < ActSize; ++i) {
+      in(ObsSize + i, 0) = policy_action[i];
+      in(ObsSize + i, 1) = oracle_action[i];
+    }
     T q_p[Critics], u_p[Critics], q_o[Critics], u_o[Critics];
-    for (int pass = 0; pass < 2; ++pass) {
-      const T* action = pass == 0 ? policy_action : oracle_action;
-      for (int i = 0; i < ActSize; ++i) in(ObsSize + i, 0) = action[i];
-      for (int c = 0; c < Critics; ++c) {
-        critics_[c].forward(decision_ws_);
-        const auto out = decision_ws_.output();
-        (pass == 0 ? q_p : q_o)[c] = out(0, 0);
-        (pass == 0 ? u_p : u_o)[c] = softplus(out(1, 0) + offsets_[c]);
-      }
+    for (int c = 0; c < Critics; ++c) {
+      critics_[c].forward(decision_ws_);
+      const auto out = decision_ws_.output();
+      q_p[c] = out(0, 0);
+      u_p[c] = softplus(out(1, 0) + offsets_[c]);
+      q_o[c] = out(0, 1);
+      u_o[c] = softplus(out(1, 1) + offsets_[c]);
     }
     return guidance_decision<T>(config_.uncertainty, q_o, u_o, q_p, u_p, Critics,
                                 static_cast<T>(config_.lambda), static_cast<T>(config_.q_epsilon));
@@ -733,7 +767,7 @@ class Learner {
   typename Critic::template Workspace<Batch> critic_ws_[Critics];
   typename Critic::template Workspace<Batch> target_ws_;
   typename Actor::template Workspace<1> act_ws_;
-  typename Critic::template Workspace<1> decision_ws_;
+  typename Critic::template Workspace<2> decision_ws_;
   typename Actor::Gradient actor_grad_;
   typename Critic::Gradient critic_grad_[Critics];
   SquashedGaussian<T, ActSize, Batch> head_;

@@ -71,6 +71,7 @@ class TrainingLoop {
   static constexpr int kAct = LearnerT::kAct;
   static_assert(Env::kObservationSize == kObs, "the learner's observation size differs");
   static_assert(Env::kActionSize == kAct, "the learner's action size differs");
+  using Learner = LearnerT;
   using Replay = typename LearnerT::template Replay<Capacity>;
   using Action = std::array<float, kAct>;
 
@@ -90,20 +91,49 @@ class TrainingLoop {
   // One environment step (starting an episode first if none is running) and its updates.
   // Returns true when the step ended an episode (see last_episode()).
   bool step() noexcept {
+    Transition t;
+    const bool ended = act_and_step(learner_, rng_, t);
+    learn(t);
+    return ended;
+  }
+
+  // --- The two halves of step(), for runtimes that run them on different threads or cores
+  // (ccge_host/two_core_training.hpp). step() is act_and_step(learner, own stream) followed by
+  // learn(); elsewhere the halves touch disjoint state: act_and_step the task, the oracle, the
+  // acting policy and the episode counters; learn the replay store, the sampling stream and
+  // the learner.
+
+  struct Transition {
+    std::array<float, kObs> obs, next_obs;
+    Action action, oracle_action;
+    float reward;
+    bool terminated, truncated;
+  };
+
+  // The control half: the oracle, policy.act (policy: this loop's learner or a copy of it that
+  // acts elsewhere), the environment step and the episode's bookkeeping; the transition goes
+  // to out. random_actions draws the warm-up steps' uniform actions.
+  template <typename ActingPolicy>
+  bool act_and_step(ActingPolicy& policy, Rng& random_actions, Transition& out) noexcept {
     if (!in_episode_) begin_episode();
     const std::array<float, kAct> oracle_action = oracle_.step(obs_.data());
     Action action;
-    Action stored_oracle = oracle_action;
     bool followed = false;
     if (env_steps_ < static_cast<std::uint64_t>(config_.random_steps)) {
-      for (float& a : action) a = rng_.uniform(-1.0f, 1.0f);
+      for (float& a : action) a = random_actions.uniform(-1.0f, 1.0f);
     } else {
-      const auto d = learner_.act(obs_.data(), oracle_action.data());
+      const auto d = policy.act(obs_.data(), oracle_action.data());
       action = d.action;
       followed = d.followed_oracle;
     }
     const auto r = env_.step(action);
-    replay_.insert(obs_, action, stored_oracle, r.reward, r.observation, r.terminated, r.truncated);
+    out.obs = obs_;
+    out.next_obs = r.observation;
+    out.action = action;
+    out.oracle_action = oracle_action;
+    out.reward = r.reward;
+    out.terminated = r.terminated;
+    out.truncated = r.truncated;
     obs_ = r.observation;
     ++env_steps_;
     episode_.ret += static_cast<double>(r.reward);
@@ -113,14 +143,6 @@ class TrainingLoop {
       episode_.targets_reached = r.info.targets_reached;
       episode_.crashed = r.info.crashed || r.info.out_of_dome;
     }
-
-    if (replay_.size() >= config_.learning_starts) {
-      for (int u = 0; u < config_.updates_per_step; ++u) {
-        replay_.sample(rng_, sample_);
-        learner_.update(sample_);
-      }
-    }
-
     if (r.terminated || r.truncated) {
       episode_.terminated = r.terminated;
       episode_.truncated = r.truncated;
@@ -130,6 +152,24 @@ class TrainingLoop {
       return true;
     }
     return false;
+  }
+
+  // The learning half: stores the transition, then runs updates_per_step updates once the
+  // store holds learning_starts transitions.
+  void learn(const Transition& t) noexcept {
+    store(t);
+    if (ready_to_update())
+      for (int u = 0; u < config_.updates_per_step; ++u) update_once();
+  }
+  void store(const Transition& t) noexcept {
+    replay_.insert(t.obs, t.action, t.oracle_action, t.reward, t.next_obs, t.terminated,
+                   t.truncated);
+  }
+  bool ready_to_update() const noexcept { return replay_.size() >= config_.learning_starts; }
+  // One learner update on a uniform batch from the store.
+  void update_once() noexcept {
+    replay_.sample(rng_, sample_);
+    learner_.update(sample_);
   }
 
   std::uint64_t env_steps() const noexcept { return env_steps_; }

@@ -55,9 +55,14 @@ std::int64_t monotonic_ns() noexcept;
 // Fixed-rate pacing on absolute deadlines: deadline k = start + k * period. wait() sleeps until
 // the next deadline; a step that overran it is counted as a miss, and the schedule skips the
 // deadlines already passed (keeping the phase) rather than bursting to catch up.
+//
+// spin_ns > 0 sleeps only until spin_ns before the deadline and spins on the clock for the
+// rest: the thread is running when the deadline comes instead of waiting to be woken (on a
+// virtual machine a halted vCPU can take milliseconds to be scheduled again), at the price of
+// a core busy for spin_ns of every period.
 class Pacer {
  public:
-  explicit Pacer(std::int64_t period_ns) noexcept;
+  explicit Pacer(std::int64_t period_ns, std::int64_t spin_ns = 0) noexcept;
 
   // Starts the schedule: the first deadline is one period from now.
   void start() noexcept;
@@ -75,6 +80,7 @@ class Pacer {
 
  private:
   std::int64_t period_;
+  std::int64_t spin_;
   std::int64_t next_ = 0;
   std::uint64_t waits_ = 0;
   std::uint64_t misses_ = 0;

@@ -1,5 +1,7 @@
 // Batch-1 dense layer y = W x + b (W column-major, Out x In): the inner loop of policy
-// inference. Three paths, chosen at compile time:
+// inference; and matvec2_bias, the same for two input columns at once (the CCGE decision
+// evaluates each critic at the policy's and the oracle's action). Three paths, chosen at
+// compile time:
 //  - Cortex-M4F/M7, float, Out % 8 == 0: the hand-scheduled kernel (kernels/cortex_m.hpp);
 //  - SIMD targets (Eigen vectorises, e.g. x86 AVX2/AVX-512): a sum of weight columns scaled
 //    by the inputs, with several accumulators so that consecutive FMAs do not wait on each
@@ -8,6 +10,10 @@
 #pragma once
 
 #include <type_traits>
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 #include "ccge/eigen.hpp"
 #include "ccge/nn/kernels/cortex_m.hpp"
@@ -43,6 +49,113 @@ inline void matvec_bias(const T* w, const T* b, const T* x, T* y) noexcept {
                                    Eigen::Map<const Vec>(b);
 #endif
   }
+}
+
+// Two columns: Y = W X + b 1^T with X = [x0 x1] (In x 2 column-major) and Y (Out x 2). On
+// SIMD hosts with 16 or more outputs each weight column is loaded once for both inputs (two
+// independent FMA chains per load); elsewhere it is two batch-1 products. Measured with
+// AVX-512: 64x64 in 113 ns against 2 x 69, 64x28 in 50 against 2 x 31.
+#if defined(__AVX512F__)
+namespace detail {
+// Rows [r0, r0 + 16 RB) of both columns. Four accumulator sets (two columns x two interleaved
+// k phases) give 4 RB independent FMA chains; each weight vector is loaded once for both.
+template <int RB, int Out, int In>
+inline void matvec2_rows_avx512(const float* w, const float* b, const float* x0, const float* x1,
+                                float* y0, float* y1, int r0) noexcept {
+  __m512 a0[RB], a1[RB], c0[RB], c1[RB];
+#pragma GCC unroll 16
+  for (int i = 0; i < RB; ++i) {
+    a0[i] = _mm512_loadu_ps(b + r0 + 16 * i);
+    a1[i] = a0[i];
+    c0[i] = _mm512_setzero_ps();
+    c1[i] = _mm512_setzero_ps();
+  }
+  int k = 0;
+  for (; k + 2 <= In; k += 2) {
+    const __m512 s00 = _mm512_set1_ps(x0[k]), s10 = _mm512_set1_ps(x1[k]);
+    const __m512 s01 = _mm512_set1_ps(x0[k + 1]), s11 = _mm512_set1_ps(x1[k + 1]);
+    const float* col = w + k * Out + r0;
+#pragma GCC unroll 16
+    for (int i = 0; i < RB; ++i) {
+      const __m512 v = _mm512_loadu_ps(col + 16 * i);
+      const __m512 u = _mm512_loadu_ps(col + Out + 16 * i);
+      a0[i] = _mm512_fmadd_ps(v, s00, a0[i]);
+      a1[i] = _mm512_fmadd_ps(v, s10, a1[i]);
+      c0[i] = _mm512_fmadd_ps(u, s01, c0[i]);
+      c1[i] = _mm512_fmadd_ps(u, s11, c1[i]);
+    }
+  }
+  if (k < In) {
+    const __m512 s0 = _mm512_set1_ps(x0[k]), s1 = _mm512_set1_ps(x1[k]);
+#pragma GCC unroll 16
+    for (int i = 0; i < RB; ++i) {
+      const __m512 v = _mm512_loadu_ps(w + k * Out + r0 + 16 * i);
+      a0[i] = _mm512_fmadd_ps(v, s0, a0[i]);
+      a1[i] = _mm512_fmadd_ps(v, s1, a1[i]);
+    }
+  }
+#pragma GCC unroll 16
+  for (int i = 0; i < RB; ++i) {
+    _mm512_storeu_ps(y0 + r0 + 16 * i, _mm512_add_ps(a0[i], c0[i]));
+    _mm512_storeu_ps(y1 + r0 + 16 * i, _mm512_add_ps(a1[i], c1[i]));
+  }
+}
+}  // namespace detail
+#endif
+
+template <typename T, int Out, int In>
+inline void matvec2_bias(const T* w, const T* b, const T* x, T* y) noexcept {
+#if defined(__AVX512F__)
+  if constexpr (std::is_same_v<T, float> && Out % 16 == 0) {
+    // Row blocks of 64 (4 vectors: 16 chains, 16 of the 32 registers), then the remainder.
+    constexpr int kFull = Out / 64, kRest = (Out % 64) / 16;
+    for (int blk = 0; blk < kFull; ++blk)
+      detail::matvec2_rows_avx512<4, Out, In>(w, b, x, x + In, y, y + Out, 64 * blk);
+    if constexpr (kRest > 0)
+      detail::matvec2_rows_avx512<kRest, Out, In>(w, b, x, x + In, y, y + Out, 64 * kFull);
+    return;
+  }
+#endif
+#if defined(EIGEN_VECTORIZE)
+  // Below 16 outputs the columns are narrower than a vector: two batch-1 products are faster.
+  if constexpr (Out >= 16 &&
+                !(std::is_same_v<T, float> && cortex_m::kHasMatvecKernel && Out % 8 == 0)) {
+    using Vec = Eigen::Matrix<T, Out, 1>;
+    constexpr int kAcc = Out >= 32 ? 2 : 4;
+    Vec acc0[kAcc], acc1[kAcc];
+    acc0[0] = Eigen::Map<const Vec>(b);
+    acc1[0] = acc0[0];
+    for (int a = 1; a < kAcc; ++a) {
+      acc0[a].setZero();
+      acc1[a].setZero();
+    }
+    const T* x1 = x + In;
+    int k = 0;
+    for (; k + kAcc <= In; k += kAcc) {
+#pragma GCC unroll 4
+      for (int a = 0; a < kAcc; ++a) {
+        const Eigen::Map<const Vec> col(w + (k + a) * Out);
+        acc0[a].noalias() += col * x[k + a];
+        acc1[a].noalias() += col * x1[k + a];
+      }
+    }
+    for (; k < In; ++k) {
+      const Eigen::Map<const Vec> col(w + k * Out);
+      acc0[0].noalias() += col * x[k];
+      acc1[0].noalias() += col * x1[k];
+    }
+#pragma GCC unroll 4
+    for (int a = 1; a < kAcc; ++a) {
+      acc0[0] += acc0[a];
+      acc1[0] += acc1[a];
+    }
+    Eigen::Map<Vec>{y} = acc0[0];
+    Eigen::Map<Vec>{y + Out} = acc1[0];
+    return;
+  }
+#endif
+  matvec_bias<T, Out, In>(w, b, x, y);
+  matvec_bias<T, Out, In>(w, b, x + In, y + Out);
 }
 
 }  // namespace ccge::nn::kernels

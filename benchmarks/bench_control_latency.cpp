@@ -22,13 +22,16 @@
 // --rate 0 (the default) runs as fast as possible; a positive rate paces the loop on absolute
 // deadlines and counts deadline misses; --spin-us makes the pacer spin for the last US
 // microseconds before each deadline instead of sleeping through them (ccge_host/runtime.hpp).
-// Prints one JSON document per line (also written to
-// --out, and appended to --history, a JSON-lines file that scripts/bench_history.py compares
-// and plots): per run the latency percentiles (p50, p90, p99, p99.9, max, in ns, over every
-// control step, including episode resets and parameter pick-ups, and again without the
-// reset steps), a log-spaced histogram, deadline misses, control steps and learner updates
-// per second and their sum, the age of the parameters acted with (learner updates and
-// microseconds since their publication), queue drops and the threads' placement.
+// Prints one JSON document per line (also written to --out, and appended to --history, a
+// JSON-lines file that scripts/bench_history.py compares and plots): per run the latency
+// percentiles (p50, p90, p99, p99.9, max, in ns) of the control path (decision, simulator step,
+// hand-over) over every step including episode resets, again without the reset steps, of the
+// step boundary's parameter pick-up (two-core: the copy of a new publication into the acting
+// copy, taken before the control path as a controller takes it before reading its sensors) and
+// of both together; a log-spaced histogram of the control path, deadline misses, control steps
+// and learner updates per second and their sum, the age of the parameters acted with (learner
+// updates and microseconds since their publication), queue drops, the hypervisor's steal time
+// and the threads' placement.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -132,7 +135,8 @@ struct Result {
   Mode mode;
   bool busy;
   double rate;
-  std::vector<std::int64_t> latency_ns;
+  std::vector<std::int64_t> latency_ns;  // the control path: decision, env step, hand-over
+  std::vector<std::int64_t> pickup_ns;   // the step boundary's parameter pick-up (two-core)
   std::vector<std::uint8_t> reset_step;  // 1 where the step began a new episode
   std::uint64_t misses = 0, skipped_periods = 0;
   std::int64_t worst_lateness_ns = 0, worst_wakeup_ns = 0;
@@ -149,6 +153,7 @@ void control_loop(const Options& opt, Rig& rig, TwoCoreRuntime* two, bool busy, 
   ccge::host::enable_flush_to_zero();
   ccge::Rng random_actions(11);
   r.latency_ns.assign(static_cast<std::size_t>(opt.steps), 0);
+  r.pickup_ns.assign(static_cast<std::size_t>(opt.steps), 0);
   r.reset_step.assign(static_cast<std::size_t>(opt.steps), 0);
   ccge::host::Pacer pacer(rate > 0.0 ? static_cast<std::int64_t>(std::llround(1e9 / rate)) : 1,
                           opt.spin_us * 1000);
@@ -159,13 +164,16 @@ void control_loop(const Options& opt, Rig& rig, TwoCoreRuntime* two, bool busy, 
   for (long step = 0; step < opt.steps; ++step) {
     if (rate > 0.0) pacer.wait();
     if (two != nullptr) two->wait_for_lead();  // locked: the wait is not part of the step
+    const std::int64_t tb = ccge::host::monotonic_ns();
+    if (two != nullptr) two->begin_step();  // the pick-up, timed apart
     const std::int64_t t0 = ccge::host::monotonic_ns();
+    r.pickup_ns[static_cast<std::size_t>(step)] = t0 - tb;
     if (r.mode == Mode::PacerOnly) {
       r.latency_ns[static_cast<std::size_t>(step)] = ccge::host::monotonic_ns() - t0;
       continue;
     }
-    const bool ended =
-        two != nullptr ? two->step() : rig.loop->act_and_step(*rig.learner, random_actions, t);
+    const bool ended = two != nullptr ? two->control_step()
+                                      : rig.loop->act_and_step(*rig.learner, random_actions, t);
     const std::int64_t t1 = ccge::host::monotonic_ns();
     r.latency_ns[static_cast<std::size_t>(step)] = t1 - t0;
     r.reset_step[static_cast<std::size_t>(step)] = begins_episode ? 1 : 0;
@@ -262,7 +270,11 @@ struct Summary {
 };
 
 Summary describe_run(const Result& r) {
-  std::vector<std::int64_t> sorted = r.latency_ns, no_reset;
+  std::vector<std::int64_t> sorted = r.latency_ns, no_reset, pickup = r.pickup_ns, cycle;
+  cycle.reserve(sorted.size());
+  for (std::size_t i = 0; i < sorted.size(); ++i) cycle.push_back(sorted[i] + pickup[i]);
+  std::sort(pickup.begin(), pickup.end());
+  std::sort(cycle.begin(), cycle.end());
   no_reset.reserve(sorted.size());
   Histogram h;
   for (std::size_t i = 0; i < sorted.size(); ++i) {
@@ -286,6 +298,8 @@ Summary describe_run(const Result& r) {
     << "\", \"rate_hz\": " << r.rate << ", \"steps\": " << r.latency_ns.size()
     << ", \"latency_ns\": " << percentiles_json(sorted)
     << ", \"latency_ns_without_resets\": " << percentiles_json(no_reset)
+    << ", \"pickup_ns\": " << percentiles_json(pickup)
+    << ", \"step_with_pickup_ns\": " << percentiles_json(cycle)
     << ", \"deadline_misses\": " << r.misses << ", \"skipped_periods\": " << r.skipped_periods
     << ", \"worst_lateness_ns\": " << r.worst_lateness_ns
     << ", \"worst_wakeup_ns\": " << r.worst_wakeup_ns << ", \"seconds\": " << r.seconds

@@ -133,11 +133,23 @@ class TwoCoreTraining {
 
   // --- control side ----------------------------------------------------------------------
 
-  // One control step: pick-up at the boundary, then the loop's control half, then the
-  // hand-over. Returns true when the step ended an episode (loop.last_episode()).
+  // One control step: the step boundary (begin_step), then the control path (control_step).
+  // Returns true when the step ended an episode (loop.last_episode()).
   bool step() noexcept {
+    begin_step();
+    return control_step();
+  }
+
+  // The step boundary: in Locked mode the wait for the learner, then the pick-up of the newest
+  // parameters. Off the control path proper: a controller does it before reading its sensors.
+  void begin_step() noexcept {
     wait_for_lead();
     pick_up();
+  }
+
+  // The control path: the loop's control half (oracle, decision, environment step) and the
+  // hand-over of the transition.
+  bool control_step() noexcept {
     Transition t;
     const bool ended = loop_.act_and_step(policy_, random_actions_, t);
     if (queue_.try_push(t)) ++sent_;

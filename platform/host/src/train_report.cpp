@@ -195,7 +195,7 @@ std::string truncate_csv(const std::string& path, const char* header, std::uint6
       warning = path + " holds " + std::to_string(lines - 1) + " rows, the checkpoint " +
                 std::to_string(rows) + "; the missing rows are lost";
   }
-  return write_file_atomic(path, reinterpret_cast<const std::uint8_t*>(kept.data()), kept.size());
+  return write_file_atomic(path, kept);
 }
 
 Progress::Progress(std::int64_t total_steps, bool with_targets)

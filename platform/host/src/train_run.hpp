@@ -43,9 +43,7 @@ std::string write_policy_files(const LearnerT& learner, const std::string& dir,
     return e;
   PolicyHeaderOptions options;
   options.source = source;
-  const std::string header = policy_header(learner.actor(), options);
-  return write_file_atomic(dir + "/policy.hpp",
-                           reinterpret_cast<const std::uint8_t*>(header.data()), header.size());
+  return write_file_atomic(dir + "/policy.hpp", policy_header(learner.actor(), options));
 }
 
 template <typename Task, int Hidden, int Batch>
@@ -243,13 +241,7 @@ class Session {
                      dir.c_str());
       for (const char* stale : {"/checkpoint.bin", "/policy.bin", "/policy.hpp", "/summary.json"})
         fs::remove(dir + stale, ec);
-      const std::string header = kEpisodesHeader;
-      if (std::string e = write_file_atomic(
-              episodes_path_, reinterpret_cast<const std::uint8_t*>(header.data()), header.size());
-          !e.empty()) {
-        std::fprintf(stderr, "ccge train: %s\n", e.c_str());
-        return false;
-      }
+      if (!write_text(episodes_path_, kEpisodesHeader)) return false;
     }
     if (!write_eval_csv()) return false;
     episodes_ = std::fopen(episodes_path_.c_str(), "a");
@@ -260,16 +252,16 @@ class Session {
     return true;
   }
 
-  bool write_eval_csv() {
-    const std::string csv = eval_csv(state_.rows);
-    if (std::string e = write_file_atomic(
-            eval_path_, reinterpret_cast<const std::uint8_t*>(csv.data()), csv.size());
-        !e.empty()) {
+  // Writes text to path atomically; a failure is reported and returns false.
+  static bool write_text(const std::string& path, const std::string& text) {
+    if (std::string e = write_file_atomic(path, text); !e.empty()) {
       std::fprintf(stderr, "ccge train: %s\n", e.c_str());
       return false;
     }
     return true;
   }
+
+  bool write_eval_csv() { return write_text(eval_path_, eval_csv(state_.rows)); }
 
   void log_episode() {
     const rl::EpisodeSummary& e = loop_->last_episode();
@@ -545,14 +537,7 @@ class Session {
     i.plot_command = plot_command();
     fill_runtime_report();
     i.runtime = &runtime_report_;
-    const std::string json = summary_json(i);
-    if (std::string e = write_file_atomic(
-            summary_path_, reinterpret_cast<const std::uint8_t*>(json.data()), json.size());
-        !e.empty()) {
-      std::fprintf(stderr, "ccge train: %s\n", e.c_str());
-      return false;
-    }
-    return true;
+    return write_text(summary_path_, summary_json(i));
   }
 
   std::string plot_command() const {

@@ -11,6 +11,9 @@ namespace ccge::host {
 
 // Returns an empty string on success, otherwise a message naming the path and the cause.
 std::string write_file_atomic(const std::string& path, const std::uint8_t* data, std::size_t size);
+inline std::string write_file_atomic(const std::string& path, const std::string& text) {
+  return write_file_atomic(path, reinterpret_cast<const std::uint8_t*>(text.data()), text.size());
+}
 std::string read_file(const std::string& path, std::vector<std::uint8_t>& out);
 
 }  // namespace ccge::host

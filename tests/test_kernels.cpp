@@ -67,44 +67,109 @@ TEST(Matvec, TwoColumnsMatchLoops) {
 }
 
 #if defined(__AVX512F__)
-// C(M x N) (+)= A(M x K) * B with B(k, j) = b[k * BK + j * BJ].
-template <int M, int N, int K, bool Transposed, bool Accumulate>
+using ccge::nn::kernels::avx512::Epilogue;
+
+// C(M x N) = epilogue(A(M x K) * B) with B(k, j) = b[k * BK + j * BJ], against loops in double.
+// RowMajorA: A given row-major (gemm_transposed_a), else column-major (gemm).
+template <int M, int N, int K, bool TransposedB, Epilogue E, bool RowMajorA = false>
 void check_gemm() {
-  constexpr int BK = Transposed ? N : 1;
-  constexpr int BJ = Transposed ? 1 : K;
-  alignas(64) static float a[M * K], b[K * N], c[M * N];
-  double want[M * N];
+  constexpr int BK = TransposedB ? N : 1;
+  constexpr int BJ = TransposedB ? 1 : K;
+  alignas(64) static float a[M * K], b[K * N], c[M * N], aux[M * N];
+  alignas(64) static float pack[ccge::nn::kernels::avx512::pack_floats(K)];
+  static double want[M * N];
   ccge::Rng rng(M * 1000 + N * 10 + K);
   for (float& v : a) v = rng.normal();
   for (float& v : b) v = rng.normal();
+  for (float& v : aux) v = rng.normal();    // a bias (first M) or a mask source
+  for (float& v : pack) v = std::nanf("");  // stale scratch must not leak into the result
   for (int i = 0; i < M * N; ++i) {
     c[i] = rng.normal();
-    want[i] = Accumulate ? c[i] : 0.0;
+    want[i] = E == Epilogue::Accumulate ? c[i] : 0.0;
   }
   for (int i = 0; i < M; ++i)
-    for (int j = 0; j < N; ++j)
-      for (int k = 0; k < K; ++k) want[i + j * M] += double(a[i + k * M]) * b[k * BK + j * BJ];
-  ccge::nn::kernels::avx512::gemm<M, N, K, M, BK, BJ, M, Accumulate>(a, b, c);
+    for (int j = 0; j < N; ++j) {
+      double& w = want[i + j * M];
+      for (int k = 0; k < K; ++k) {
+        const double aik = RowMajorA ? a[k + i * K] : a[i + k * M];
+        w += aik * b[k * BK + j * BJ];
+      }
+      if (E == Epilogue::Bias || E == Epilogue::BiasReLU) w += aux[i];
+      if (E == Epilogue::BiasReLU) w = w > 0.0 ? w : 0.0;
+      if (E == Epilogue::ReLUMask && !(aux[i + j * M] > 0.0f)) w = 0.0;
+    }
+  if constexpr (RowMajorA) {
+    ccge::nn::kernels::avx512::gemm_transposed_a<M, N, K, K, BK, BJ, M, E>(a, b, c, aux, pack);
+  } else {
+    ccge::nn::kernels::avx512::gemm<M, N, K, M, BK, BJ, M, E>(a, b, c, aux, pack);
+  }
   for (int i = 0; i < M * N; ++i)
     ASSERT_NEAR(c[i], want[i], 1e-4 * (1 + std::abs(want[i])))
-        << M << "x" << N << "x" << K << " element " << i;
+        << M << "x" << N << "x" << K << " epilogue " << int(E) << " element " << i;
 }
 
 TEST(GemmAvx512, MatchesLoopsOnEveryTail) {
-  check_gemm<1, 1, 1, false, false>();
-  check_gemm<5, 11, 3, false, true>();
-  check_gemm<16, 12, 8, true, false>();
-  check_gemm<17, 13, 5, true, true>();
-  check_gemm<20, 64, 64, false, false>();
-  check_gemm<33, 25, 7, false, true>();
-  check_gemm<64, 20, 64, true, false>();
-  check_gemm<8, 64, 64, false, true>();
-  check_gemm<64, 64, 64, false, true>();
+  check_gemm<1, 1, 1, false, Epilogue::Overwrite>();
+  check_gemm<5, 11, 3, false, Epilogue::Accumulate>();
+  check_gemm<16, 12, 8, true, Epilogue::Overwrite>();
+  check_gemm<17, 13, 5, true, Epilogue::Accumulate>();
+  check_gemm<20, 64, 64, false, Epilogue::Overwrite>();
+  check_gemm<33, 25, 7, false, Epilogue::Accumulate>();
+  check_gemm<64, 20, 64, true, Epilogue::Overwrite>();
+  check_gemm<8, 64, 64, false, Epilogue::Accumulate>();
+  check_gemm<64, 64, 64, false, Epilogue::Accumulate>();
+}
+
+TEST(GemmAvx512, FusedEpiloguesMatchLoops) {
+  check_gemm<1, 3, 2, false, Epilogue::Bias>();
+  check_gemm<20, 13, 7, false, Epilogue::BiasReLU>();
+  check_gemm<64, 64, 20, false, Epilogue::BiasReLU>();
+  check_gemm<8, 25, 64, false, Epilogue::Bias>();
+  check_gemm<33, 12, 9, false, Epilogue::ReLUMask>();
+  check_gemm<64, 64, 8, false, Epilogue::ReLUMask>();
+}
+
+// Leading dimension 256 with K >= 64: the panels are copied into the scratch first.
+TEST(GemmAvx512, PackedPanelsMatchLoops) {
+  static_assert(ccge::nn::kernels::avx512::packs_a(256, 64));
+  static_assert(!ccge::nn::kernels::avx512::packs_a(64, 64));
+  check_gemm<256, 13, 64, false, Epilogue::BiasReLU>();
+  check_gemm<256, 20, 256, true, Epilogue::Overwrite>();
+  check_gemm<256, 12, 64, true, Epilogue::Accumulate>();
+  check_gemm<256, 7, 80, false, Epilogue::ReLUMask>();
+}
+
+// A row-major, transposed in registers while packing (the input-gradient product).
+TEST(GemmAvx512, TransposedPanelsMatchLoops) {
+  check_gemm<32, 5, 16, false, Epilogue::Overwrite, true>();
+  check_gemm<64, 64, 64, false, Epilogue::ReLUMask, true>();
+  check_gemm<96, 25, 48, false, Epilogue::Overwrite, true>();
+  check_gemm<256, 13, 256, false, Epilogue::ReLUMask, true>();
+}
+
+TEST(GemmAvx512, RowSumsMatchLoops) {
+  alignas(64) static float x[37 * 29], out[37];
+  ccge::Rng rng(5);
+  for (float& v : x) v = rng.normal();
+  for (int accumulate = 0; accumulate < 2; ++accumulate) {
+    double want[37];
+    for (int i = 0; i < 37; ++i) {
+      out[i] = rng.normal();
+      want[i] = accumulate ? out[i] : 0.0;
+      for (int j = 0; j < 29; ++j) want[i] += x[i + j * 37];
+    }
+    ccge::nn::kernels::avx512::row_sums<37, 29>(x, out, accumulate != 0);
+    for (int i = 0; i < 37; ++i) ASSERT_NEAR(out[i], want[i], 1e-4 * (1 + std::abs(want[i])));
+  }
 }
 #else
 TEST(GemmAvx512, MatchesLoopsOnEveryTail) {
   GTEST_SKIP() << "built without AVX-512 (the release-native preset on an AVX-512 machine runs it)";
 }
+TEST(GemmAvx512, FusedEpiloguesMatchLoops) { GTEST_SKIP() << "built without AVX-512"; }
+TEST(GemmAvx512, PackedPanelsMatchLoops) { GTEST_SKIP() << "built without AVX-512"; }
+TEST(GemmAvx512, TransposedPanelsMatchLoops) { GTEST_SKIP() << "built without AVX-512"; }
+TEST(GemmAvx512, RowSumsMatchLoops) { GTEST_SKIP() << "built without AVX-512"; }
 #endif
 
 }  // namespace

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <memory>
 
@@ -135,3 +137,67 @@ TEST(MlpInit, UniformFanInStatistics) {
 }
 
 }  // namespace
+
+namespace {
+
+// The batched float path (on AVX-512 hosts: the GEMM with fused bias, ReLU and derivative
+// epilogues, packed and register-transposed panels, the row-sum bias gradient) against the
+// same network in double (Eigen's products): outputs, every parameter gradient and the input
+// gradient.
+template <typename FloatNet, typename DoubleNet, int Batch>
+void check_batched_float_against_double(std::uint64_t seed) {
+  static FloatNet f;
+  static DoubleNet d;
+  static typename FloatNet::Gradient gf;
+  static typename DoubleNet::Gradient gd;
+  static typename FloatNet::template Workspace<Batch> wf;
+  static typename DoubleNet::template Workspace<Batch> wd;
+  static_assert(FloatNet::kParams == DoubleNet::kParams);
+  ccge::Rng rng(seed);
+  f.init(rng);
+  for (int i = 0; i < FloatNet::kParams; ++i) d.data()[i] = f.data()[i];
+  for (int i = 0; i < wf.input().size(); ++i) {
+    wf.input().data()[i] = rng.normal();
+    wd.input().data()[i] = wf.input().data()[i];
+  }
+  typename FloatNet::template OutputBatch<Batch> df;
+  for (int i = 0; i < df.size(); ++i) df.data()[i] = rng.normal();
+  const typename DoubleNet::template OutputBatch<Batch> dd = df.template cast<double>();
+  f.forward(wf);
+  d.forward(wd);
+  for (int i = 0; i < wf.output().size(); ++i)
+    ASSERT_NEAR(wf.output().data()[i], wd.output().data()[i],
+                1e-4 * (1 + std::abs(wd.output().data()[i])))
+        << "output " << i;
+  for (int round = 0; round < 2; ++round) {  // overwrite, then accumulate
+    const bool accumulate = round == 1;
+    f.backward(wf, df, &gf, {.input_gradient = true, .accumulate = accumulate});
+    d.backward(wd, dd, &gd, {.input_gradient = true, .accumulate = accumulate});
+    double scale = 0;
+    for (int i = 0; i < FloatNet::kParams; ++i) scale = std::max(scale, std::abs(gd.data()[i]));
+    for (int i = 0; i < FloatNet::kParams; ++i)
+      ASSERT_NEAR(gf.data()[i], gd.data()[i], 1e-5 * scale) << "parameter gradient " << i;
+    for (int i = 0; i < wf.input_gradient().size(); ++i)
+      ASSERT_NEAR(wf.input_gradient().data()[i], wd.input_gradient().data()[i],
+                  1e-4 * (1 + std::abs(wd.input_gradient().data()[i])))
+          << "input gradient " << i;
+  }
+}
+
+}  // namespace
+
+TEST(Mlp, BatchedFloatMatchesDouble) {
+  using ccge::nn::Mlp;
+  using ccge::nn::ReLU;
+  using ccge::nn::Softplus;
+  using ccge::nn::Tanh;
+  check_batched_float_against_double<Mlp<float, 20, 64, 64, 8, ReLU>,
+                                     Mlp<double, 20, 64, 64, 8, ReLU>, 64>(1);
+  check_batched_float_against_double<Mlp<float, 26, 64, 64, 2, ReLU>,
+                                     Mlp<double, 26, 64, 64, 2, ReLU>, 37>(2);
+  check_batched_float_against_double<Mlp<float, 32, 256, 256, 2, ReLU, Softplus>,
+                                     Mlp<double, 32, 256, 256, 2, ReLU, Softplus>, 64>(3);
+  check_batched_float_against_double<Mlp<float, 20, 48, 33, 8, Tanh>,
+                                     Mlp<double, 20, 48, 33, 8, Tanh>, 5>(4);
+  check_batched_float_against_double<Mlp<float, 9, 16, 3, ReLU>, Mlp<double, 9, 16, 3, ReLU>, 2>(5);
+}

@@ -234,12 +234,28 @@ class Mlp {
         m = width(l) * width(l + 1) > m ? width(l) * width(l + 1) : m;
       return m;
     }();
-    // Transposed weights for the AVX-512 input-gradient product (empty elsewhere).
+    // Transposed weights for the AVX-512 input-gradient product, and the GEMM's panel copy
+    // (kernels::avx512::packs_a); both empty where the batched products do not use them.
+    static constexpr bool kGemmScratch = kUseAvx512Gemm && Batch > 1;
+    static constexpr int kWidest = [] {
+      int m = Batch;
+      for (int i = 0; i <= kLayers; ++i) m = width(i) > m ? width(i) : m;
+      return m;
+    }();
     static constexpr int kTransposeOffset = kInputGradOffset + detail::pad16(kInputs * Batch);
-    static constexpr int kTransposeSize =
-        (kUseAvx512Gemm && Batch > 1) ? detail::pad16(kLargestWeight) : 0;
-    static constexpr int kStorage = kTransposeOffset + kTransposeSize;
+    static constexpr int kTransposeSize = kGemmScratch ? detail::pad16(kLargestWeight) : 0;
+    static constexpr int kPackOffset = kTransposeOffset + kTransposeSize;
+    static constexpr int kPackSize =
+        kGemmScratch ? detail::pad16(kernels::avx512::pack_floats(kWidest)) : 0;
+    static constexpr int kStorage = kPackOffset + kPackSize;
     T* transpose_scratch() noexcept { return storage_ + kTransposeOffset; }
+    T* pack_scratch() noexcept {
+      if constexpr (kGemmScratch) {
+        return storage_ + kPackOffset;
+      } else {
+        return nullptr;
+      }
+    }
 
     // dLoss/d(output of layer L); layers alternate between the two buffers.
     template <int L>
@@ -311,7 +327,7 @@ class Mlp {
   void backward(Workspace<Batch>& ws, const Eigen::MatrixBase<DerivedD>& d_output, Gradient* grad,
                 BackwardOptions options = {}) const noexcept {
     ws.template delta<kLayers - 1>() = d_output;
-    backward_layer<Batch, kLayers - 1>(ws, grad, options);
+    backward_layer<Batch, kLayers - 1, false>(ws, grad, options);
   }
 
  private:
@@ -326,15 +342,41 @@ class Mlp {
     if constexpr (L + 1 < kLayers) init_layer<L + 1>(rng);
   }
 
+  // Whether the AVX-512 input-gradient product of layer L also applies the ReLU derivative of
+  // layer L - 1 (its epilogue), so that backward_layer<L - 1> must not.
+  template <int L, int Batch>
+  static constexpr bool kFusesDerivative =
+      kUseAvx512Gemm&& Batch > 1 && L > 0 && kActivation<(L > 0 ? L - 1 : 0)> == Activation::ReLU;
+
   // out(In x Batch) = W_L^T dz. With AVX-512 the kernel needs W^T column-major, so the weights
   // are transposed into the workspace first (In x Out copies against In x Out x Batch FMAs).
+  // With kFusesDerivative<L>, out is also masked by the ReLU derivative of layer L - 1.
   template <int L, int Batch, typename DerivedDz>
   void input_gradient_product(Workspace<Batch>& ws, const DerivedDz& dz, T* out) const noexcept {
-    if constexpr (kUseAvx512Gemm && Batch > 1) {
+    if constexpr (kUseAvx512Gemm && Batch > 1 &&
+                  kernels::avx512::supports_transposed_a(kIn<L>, kOut<L>)) {
+      // W's columns are W^T's rows: the kernel transposes them while packing its panels.
+      using kernels::avx512::Epilogue;
+      constexpr Epilogue kEpilogue =
+          kFusesDerivative<L, Batch> ? Epilogue::ReLUMask : Epilogue::Overwrite;
+      const T* mask = nullptr;
+      if constexpr (kFusesDerivative<L, Batch>) mask = ws.template activation<L - 1>().data();
+      kernels::avx512::gemm_transposed_a<kIn<L>, Batch, kOut<L>, kOut<L>, 1, kOut<L>, kIn<L>,
+                                         kEpilogue>(weight<L>().data(), dz.data(), out, mask,
+                                                    ws.pack_scratch());
+    } else if constexpr (kUseAvx512Gemm && Batch > 1) {
+      using kernels::avx512::Epilogue;
       Eigen::Map<Eigen::Matrix<T, kIn<L>, kOut<L>>, Eigen::AlignedMax> wt(ws.transpose_scratch());
       wt = weight<L>().transpose();
-      kernels::avx512::gemm<kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>, kIn<L>, false>(
-          wt.data(), dz.data(), out);
+      if constexpr (kFusesDerivative<L, Batch>) {
+        kernels::avx512::gemm<kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>, kIn<L>,
+                              Epilogue::ReLUMask>(
+            wt.data(), dz.data(), out, ws.template activation<L - 1>().data(), ws.pack_scratch());
+      } else {
+        kernels::avx512::gemm<kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>, kIn<L>,
+                              Epilogue::Overwrite>(wt.data(), dz.data(), out, nullptr,
+                                                   ws.pack_scratch());
+      }
     } else {
       Eigen::Map<BatchMatrix<kIn<L>, Batch>, Eigen::AlignedMax>{out}.noalias() =
           weight<L>().transpose() * dz;
@@ -362,53 +404,63 @@ class Mlp {
       // products sharing their weight loads are faster (bench_learner ActPart).
       kernels::matvec2_bias<T, kOut<L>, kIn<L>>(weight<L>().data(), bias<L>().data(),
                                                 layer_input<L>(ws).data(), y.data());
+    } else if constexpr (kUseAvx512Gemm) {
+      // The bias (and a ReLU) are the kernel's epilogue: no separate pass over y.
+      using kernels::avx512::Epilogue;
+      constexpr bool kRelu = kActivation<L> == Activation::ReLU;
+      kernels::avx512::gemm<kOut<L>, Batch, kIn<L>, kOut<L>, 1, kIn<L>, kOut<L>,
+                            kRelu ? Epilogue::BiasReLU : Epilogue::Bias>(
+          weight<L>().data(), layer_input<L>(ws).data(), y.data(), bias<L>().data(),
+          ws.pack_scratch());
+      if constexpr (!kRelu) activate_in_place<kActivation<L>>(y);
     } else {
       // Start from the bias: the product accumulates into y, which saves a pass over it.
       y = bias<L>().template replicate<1, Batch>();
-      if constexpr (kUseAvx512Gemm) {
-        kernels::avx512::gemm<kOut<L>, Batch, kIn<L>, kOut<L>, 1, kIn<L>, kOut<L>, true>(
-            weight<L>().data(), layer_input<L>(ws).data(), y.data());
-      } else {
-        y.noalias() += weight<L>() * layer_input<L>(ws);
-      }
+      y.noalias() += weight<L>() * layer_input<L>(ws);
     }
-    activate_in_place<kActivation<L>>(y);
+    if constexpr (Batch <= 2 || !kUseAvx512Gemm) activate_in_place<kActivation<L>>(y);
     if constexpr (L + 1 < kLayers) forward_layer<Batch, L + 1>(ws);
   }
 
-  // On entry ws.delta<L>() holds dLoss/d(output of layer L).
-  template <int Batch, int L>
+  // On entry ws.delta<L>() holds dLoss/d(output of layer L), already multiplied by the
+  // activation's derivative when DerivativeApplied (the previous product's epilogue did it).
+  template <int Batch, int L, bool DerivativeApplied>
   void backward_layer(Workspace<Batch>& ws, Gradient* grad,
                       const BackwardOptions& options) const noexcept {
     auto dz = ws.template delta<L>();
-    multiply_by_derivative<kActivation<L>>(dz, ws.template activation<L>());
+    if constexpr (!DerivativeApplied) {
+      multiply_by_derivative<kActivation<L>>(dz, ws.template activation<L>());
+    }
     if (grad != nullptr) {
       auto gw = grad->template weight<L>();
       auto gb = grad->template bias<L>();
       const auto x = layer_input<L>(ws);
       if constexpr (kUseAvx512Gemm) {
         // gw(Out x In) = dz(Out x Batch) * x^T: B(k = sample, j = input) = x[j + k * In].
+        using kernels::avx512::Epilogue;
         if (options.accumulate) {
-          kernels::avx512::gemm<kOut<L>, kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>, true>(
-              dz.data(), x.data(), gw.data());
+          kernels::avx512::gemm<kOut<L>, kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>,
+                                Epilogue::Accumulate>(dz.data(), x.data(), gw.data(), nullptr,
+                                                      ws.pack_scratch());
         } else {
-          kernels::avx512::gemm<kOut<L>, kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>, false>(
-              dz.data(), x.data(), gw.data());
+          kernels::avx512::gemm<kOut<L>, kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>,
+                                Epilogue::Overwrite>(dz.data(), x.data(), gw.data(), nullptr,
+                                                     ws.pack_scratch());
         }
-      } else if (options.accumulate) {
-        gw.noalias() += dz * x.transpose();
+        kernels::avx512::row_sums<kOut<L>, Batch>(dz.data(), gb.data(), options.accumulate);
       } else {
-        gw.noalias() = dz * x.transpose();
-      }
-      if (options.accumulate) {
-        gb += dz.rowwise().sum();
-      } else {
-        gb = dz.rowwise().sum();
+        if (options.accumulate) {
+          gw.noalias() += dz * x.transpose();
+          gb += dz.rowwise().sum();
+        } else {
+          gw.noalias() = dz * x.transpose();
+          gb = dz.rowwise().sum();
+        }
       }
     }
     if constexpr (L > 0) {
       input_gradient_product<L>(ws, dz, ws.template delta<L - 1>().data());
-      backward_layer<Batch, L - 1>(ws, grad, options);
+      backward_layer<Batch, L - 1, kFusesDerivative<L, Batch>>(ws, grad, options);
     } else {
       if (options.input_gradient) input_gradient_product<0>(ws, dz, ws.input_gradient_mut().data());
     }

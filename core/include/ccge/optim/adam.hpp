@@ -13,6 +13,11 @@
 
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 #include "ccge/bytes.hpp"
 #include "ccge/eigen.hpp"
@@ -114,6 +119,11 @@ class Adam {
     // statement: the update is memory-bound, and Eigen's vectorised sqrt and division stay.
     const Coefficients k{b1, b2, eps, l2, decay, step_size, inv_sqrt_bc2};
     int i = 0;
+#if defined(__AVX512F__)
+    // Written out in intrinsics: the Eigen chunk below is not always inlined, and a call
+    // per 16 elements made the step three times slower (docs/benchmarks.md).
+    if constexpr (std::is_same_v<T, float>) i = update_avx512(params, grads, k);
+#endif
     for (; i + kChunk <= N; i += kChunk) update_chunk<kChunk>(i, params, grads, k);
     for (; i < N; ++i) update_chunk<1>(i, params, grads, k);
     return StepStatus::Applied;
@@ -172,6 +182,37 @@ class Adam {
       p = k.decay * p - k.step_size * m / (v.sqrt() * k.inv_sqrt_bc2 + k.eps);
     }
   }
+
+#if defined(__AVX512F__)
+  // The same arithmetic as update_chunk, 16 lanes at a time; returns how far it got.
+  int update_avx512(float* params, const float* grads, const Coefficients& k) noexcept {
+    const __m512 b1 = _mm512_set1_ps(k.b1), one_minus_b1 = _mm512_set1_ps(1.0f - k.b1);
+    const __m512 b2 = _mm512_set1_ps(k.b2), one_minus_b2 = _mm512_set1_ps(1.0f - k.b2);
+    const __m512 eps = _mm512_set1_ps(k.eps), l2 = _mm512_set1_ps(k.l2);
+    const __m512 decay = _mm512_set1_ps(k.decay), step_size = _mm512_set1_ps(k.step_size);
+    const __m512 inv_sqrt_bc2 = _mm512_set1_ps(k.inv_sqrt_bc2);
+    int i = 0;
+    for (; i + 16 <= N; i += 16) {
+      __m512 p = _mm512_loadu_ps(params + i);
+      const __m512 g = _mm512_add_ps(_mm512_loadu_ps(grads + i), _mm512_mul_ps(l2, p));
+      const __m512 m =
+          _mm512_add_ps(_mm512_mul_ps(b1, _mm512_loadu_ps(m_ + i)), _mm512_mul_ps(one_minus_b1, g));
+      const __m512 v = _mm512_add_ps(_mm512_mul_ps(b2, _mm512_loadu_ps(v_ + i)),
+                                     _mm512_mul_ps(one_minus_b2, _mm512_mul_ps(g, g)));
+      _mm512_storeu_ps(m_ + i, m);
+      _mm512_storeu_ps(v_ + i, v);
+      __m512 second = v;
+      if constexpr (AmsGrad) {
+        second = _mm512_max_ps(_mm512_loadu_ps(v_max_ + i), v);
+        _mm512_storeu_ps(v_max_ + i, second);
+      }
+      const __m512 denom = _mm512_add_ps(_mm512_mul_ps(_mm512_sqrt_ps(second), inv_sqrt_bc2), eps);
+      p = _mm512_sub_ps(_mm512_mul_ps(decay, p), _mm512_div_ps(_mm512_mul_ps(step_size, m), denom));
+      _mm512_storeu_ps(params + i, p);
+    }
+    return i;
+  }
+#endif
 
   AdamConfig config_;
   std::uint32_t t_ = 0;

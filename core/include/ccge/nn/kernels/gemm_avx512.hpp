@@ -1,13 +1,46 @@
 // Register-blocked single-precision GEMM for AVX-512, for the fixed sizes of the batched
-// forward and weight-gradient products (docs/benchmarks.md has the measured effect):
-//   C(M x N) (+)= A(M x K) * B(K x N)
+// forward, weight-gradient and input-gradient products (docs/benchmarks.md has the measured
+// effect):
+//   C(M x N) = epilogue(A(M x K) * B(K x N))
 // with A column-major (A(i, k) = a[i + k * LDA]), B addressed by compile-time strides
 // (B(k, j) = b[k * BK + j * BJ], so B may be a matrix or the transpose of one) and C
 // column-major (C(i, j) = c[i + j * LDC]). A 32 x 12 block of C stays in 24 zmm registers while
 // K streams past: per k, two loads of A, twelve broadcasts of B and 24 FMAs. Rows beyond M are
 // masked (masked loads do not fault), so any M works; N is split into blocks of 12 plus one
-// narrower tail block. No packing: the operands of these layers fit in L1/L2.
+// narrower tail block.
+//
+// The epilogue is fused into the block's first and last touch of C, so that the layer code
+// makes no separate pass over it:
+//   Overwrite   C = A B
+//   Accumulate  C += A B
+//   Bias        C = A B + bias (bias: M values, one per row, in `aux`)
+//   BiasReLU    C = max(A B + bias, 0)
+//   ReLUMask    C = A B where aux(i, j) > 0, else 0 (aux: M x N with leading dimension LDC;
+//               the ReLU derivative of the layer whose output aux is)
+//
+// Packing: when A's leading dimension is a multiple of 256 floats (1 KB), consecutive k of a
+// 32-row panel fall into the same few L1 sets and evict each other; the panel is then first
+// copied into `pack` (32 * K floats, caller-owned, 64-byte aligned) and read from there. Smaller
+// strides keep the panel in L1 as it is and are not copied.
 #pragma once
+
+#include <cstdint>
+
+namespace ccge::nn::kernels::avx512 {
+
+enum class Epilogue : std::uint8_t { Overwrite, Accumulate, Bias, BiasReLU, ReLUMask };
+
+// Whether gemm<..., LDA, ...> with this K copies A's panels, i.e. needs `pack`.
+constexpr bool packs_a(int lda, int k) noexcept { return lda % 256 == 0 && k >= 64; }
+// Whether gemm_transposed_a supports M x K (it transposes A in 16 x 16 register blocks while
+// packing, so whole panels and whole blocks only).
+constexpr bool supports_transposed_a(int m, int k) noexcept {
+  return m >= 32 && m % 32 == 0 && k >= 16 && k % 16 == 0;
+}
+// Floats of `pack` such a product needs.
+constexpr int pack_floats(int k) noexcept { return 32 * k; }
+
+}  // namespace ccge::nn::kernels::avx512
 
 #if defined(__AVX512F__)
 #include <immintrin.h>
@@ -19,18 +52,29 @@ inline constexpr bool kAvailable = true;
 namespace detail {
 
 // One block of V (1 or 2) x 16 rows and NR columns.
-template <int V, int NR, int K, int LDA, int BK, int BJ, int LDC, bool Accumulate>
-inline void gemm_block(const float* a, const float* b, float* c, __mmask16 m0,
+template <int V, int NR, int K, int LDA, int BK, int BJ, int LDC, Epilogue E>
+inline void gemm_block(const float* a, const float* b, float* c, const float* aux, __mmask16 m0,
                        __mmask16 m1) noexcept {
   __m512 c0[NR], c1[NR];
+  if constexpr (E == Epilogue::Bias || E == Epilogue::BiasReLU) {
+    const __m512 bias0 = _mm512_maskz_loadu_ps(m0, aux);
+    __m512 bias1 = _mm512_setzero_ps();
+    if constexpr (V == 2) bias1 = _mm512_maskz_loadu_ps(m1, aux + 16);
 #pragma GCC unroll 12
-  for (int j = 0; j < NR; ++j) {
-    if constexpr (Accumulate) {
-      c0[j] = _mm512_maskz_loadu_ps(m0, c + j * LDC);
-      if constexpr (V == 2) c1[j] = _mm512_maskz_loadu_ps(m1, c + 16 + j * LDC);
-    } else {
-      c0[j] = _mm512_setzero_ps();
-      if constexpr (V == 2) c1[j] = _mm512_setzero_ps();
+    for (int j = 0; j < NR; ++j) {
+      c0[j] = bias0;
+      c1[j] = bias1;
+    }
+  } else {
+#pragma GCC unroll 12
+    for (int j = 0; j < NR; ++j) {
+      if constexpr (E == Epilogue::Accumulate) {
+        c0[j] = _mm512_maskz_loadu_ps(m0, c + j * LDC);
+        if constexpr (V == 2) c1[j] = _mm512_maskz_loadu_ps(m1, c + 16 + j * LDC);
+      } else {
+        c0[j] = _mm512_setzero_ps();
+        if constexpr (V == 2) c1[j] = _mm512_setzero_ps();
+      }
     }
   }
   for (int k = 0; k < K; ++k) {
@@ -44,22 +88,40 @@ inline void gemm_block(const float* a, const float* b, float* c, __mmask16 m0,
       if constexpr (V == 2) c1[j] = _mm512_fmadd_ps(a1, bkj, c1[j]);
     }
   }
+  const __m512 zero = _mm512_setzero_ps();
 #pragma GCC unroll 12
   for (int j = 0; j < NR; ++j) {
+    if constexpr (E == Epilogue::BiasReLU) {
+      c0[j] = _mm512_max_ps(c0[j], zero);
+      if constexpr (V == 2) c1[j] = _mm512_max_ps(c1[j], zero);
+    } else if constexpr (E == Epilogue::ReLUMask) {
+      const __mmask16 keep0 =
+          _mm512_mask_cmp_ps_mask(m0, _mm512_maskz_loadu_ps(m0, aux + j * LDC), zero, _CMP_GT_OQ);
+      c0[j] = _mm512_maskz_mov_ps(keep0, c0[j]);
+      if constexpr (V == 2) {
+        const __mmask16 keep1 = _mm512_mask_cmp_ps_mask(
+            m1, _mm512_maskz_loadu_ps(m1, aux + 16 + j * LDC), zero, _CMP_GT_OQ);
+        c1[j] = _mm512_maskz_mov_ps(keep1, c1[j]);
+      }
+    }
     _mm512_mask_storeu_ps(c + j * LDC, m0, c0[j]);
     if constexpr (V == 2) _mm512_mask_storeu_ps(c + 16 + j * LDC, m1, c1[j]);
   }
 }
 
-template <int V, int N, int K, int LDA, int BK, int BJ, int LDC, bool Accumulate>
-inline void gemm_panel(const float* a, const float* b, float* c, __mmask16 m0,
+// aux_step: how far aux moves per column of C (LDC for ReLUMask, 0 for a bias).
+template <int V, int N, int K, int LDA, int BK, int BJ, int LDC, Epilogue E>
+inline void gemm_panel(const float* a, const float* b, float* c, const float* aux, __mmask16 m0,
                        __mmask16 m1) noexcept {
   constexpr int kNr = 12;
+  constexpr int kAuxStep = E == Epilogue::ReLUMask ? LDC : 0;
   int j0 = 0;
   for (; j0 + kNr <= N; j0 += kNr)
-    gemm_block<V, kNr, K, LDA, BK, BJ, LDC, Accumulate>(a, b + j0 * BJ, c + j0 * LDC, m0, m1);
+    gemm_block<V, kNr, K, LDA, BK, BJ, LDC, E>(a, b + j0 * BJ, c + j0 * LDC, aux + j0 * kAuxStep,
+                                               m0, m1);
   if constexpr (N % kNr != 0)
-    gemm_block<V, N % kNr, K, LDA, BK, BJ, LDC, Accumulate>(a, b + j0 * BJ, c + j0 * LDC, m0, m1);
+    gemm_block<V, N % kNr, K, LDA, BK, BJ, LDC, E>(a, b + j0 * BJ, c + j0 * LDC,
+                                                   aux + j0 * kAuxStep, m0, m1);
 }
 
 constexpr __mmask16 lane_mask(int lanes) noexcept {
@@ -68,19 +130,117 @@ constexpr __mmask16 lane_mask(int lanes) noexcept {
                                    : static_cast<__mmask16>((1u << lanes) - 1u));
 }
 
+// pack[k * 32 + r] = A(i0 + r, k) for the panel's rows (masked rows stay unread).
+template <int K, int LDA>
+inline void pack_panel(const float* a, float* pack, __mmask16 m0, __mmask16 m1) noexcept {
+  for (int k = 0; k < K; ++k) {
+    _mm512_store_ps(pack + k * 32, _mm512_maskz_loadu_ps(m0, a + k * LDA));
+    _mm512_store_ps(pack + k * 32 + 16, _mm512_maskz_loadu_ps(m1, a + 16 + k * LDA));
+  }
+}
+
+// Transposes 16 rows of 16 floats in registers: on return r[k] holds element k of each row.
+inline void transpose16x16(__m512 r[16]) noexcept {
+  __m512 t[16], u[16];
+  for (int i = 0; i < 8; ++i) {
+    t[2 * i] = _mm512_unpacklo_ps(r[2 * i], r[2 * i + 1]);
+    t[2 * i + 1] = _mm512_unpackhi_ps(r[2 * i], r[2 * i + 1]);
+  }
+  for (int i = 0; i < 16; i += 4) {
+    u[i + 0] = _mm512_shuffle_ps(t[i + 0], t[i + 2], 0x44);
+    u[i + 1] = _mm512_shuffle_ps(t[i + 0], t[i + 2], 0xEE);
+    u[i + 2] = _mm512_shuffle_ps(t[i + 1], t[i + 3], 0x44);
+    u[i + 3] = _mm512_shuffle_ps(t[i + 1], t[i + 3], 0xEE);
+  }
+  for (int h = 0; h < 16; h += 8) {
+    for (int i = 0; i < 4; ++i) {
+      t[h + i] = _mm512_shuffle_f32x4(u[h + i], u[h + 4 + i], 0x88);
+      t[h + 4 + i] = _mm512_shuffle_f32x4(u[h + i], u[h + 4 + i], 0xDD);
+    }
+  }
+  for (int i = 0; i < 8; ++i) {
+    r[i] = _mm512_shuffle_f32x4(t[i], t[8 + i], 0x88);
+    r[8 + i] = _mm512_shuffle_f32x4(t[i], t[8 + i], 0xDD);
+  }
+}
+
+// pack[k * 32 + r] = A(i0 + r, k) where A is stored row-major: A(i, k) = a[k + i * LDA].
+template <int K, int LDA>
+inline void pack_transposed_panel(const float* a, float* pack) noexcept {
+  __m512 r[16];
+  for (int half = 0; half < 2; ++half) {
+    for (int k0 = 0; k0 < K; k0 += 16) {
+#pragma GCC unroll 16
+      for (int i = 0; i < 16; ++i) r[i] = _mm512_loadu_ps(a + (half * 16 + i) * LDA + k0);
+      transpose16x16(r);
+#pragma GCC unroll 16
+      for (int k = 0; k < 16; ++k) _mm512_store_ps(pack + (k0 + k) * 32 + half * 16, r[k]);
+    }
+  }
+}
+
 }  // namespace detail
 
-template <int M, int N, int K, int LDA, int BK, int BJ, int LDC, bool Accumulate>
-inline void gemm(const float* a, const float* b, float* c) noexcept {
+// The same product with A given row-major (A(i, k) = a[k + i * LDA]: a weight matrix read as
+// its transpose, for the input gradient), transposed panel by panel into `pack` (always
+// needed: pack_floats(K) floats, 64-byte aligned). Only for supports_transposed_a(M, K).
+template <int M, int N, int K, int LDA, int BK, int BJ, int LDC, Epilogue E>
+inline void gemm_transposed_a(const float* a, const float* b, float* c, const float* aux,
+                              float* pack) noexcept {
+  static_assert(supports_transposed_a(M, K), "whole 32-row panels and 16-wide blocks of K only");
+  static_assert(E != Epilogue::Bias && E != Epilogue::BiasReLU, "no bias on an input gradient");
+  for (int i0 = 0; i0 < M; i0 += 32) {
+    detail::pack_transposed_panel<K, LDA>(a + i0 * LDA, pack);
+    detail::gemm_panel<2, N, K, 32, BK, BJ, LDC, E>(
+        pack, b, c + i0, aux == nullptr ? nullptr : aux + i0, 0xFFFF, 0xFFFF);
+  }
+}
+
+// `aux`: the bias (Bias, BiasReLU) or the mask source (ReLUMask), else unused. `pack`: scratch
+// of pack_floats(K) floats when packs_a(LDA, K), else unused (may be null).
+template <int M, int N, int K, int LDA, int BK, int BJ, int LDC, Epilogue E>
+inline void gemm(const float* a, const float* b, float* c, const float* aux = nullptr,
+                 float* pack = nullptr) noexcept {
+  constexpr bool kPack = packs_a(LDA, K);
+  constexpr int kAuxRowStep = E == Epilogue::Overwrite || E == Epilogue::Accumulate ? 0 : 1;
   for (int i0 = 0; i0 < M; i0 += 32) {
     const int rows = M - i0 < 32 ? M - i0 : 32;
     const __mmask16 m0 = detail::lane_mask(rows);
     const __mmask16 m1 = detail::lane_mask(rows - 16);
-    if (rows > 16) {
-      detail::gemm_panel<2, N, K, LDA, BK, BJ, LDC, Accumulate>(a + i0, b, c + i0, m0, m1);
+    const float* panel_aux = aux == nullptr ? nullptr : aux + i0 * kAuxRowStep;
+    if constexpr (kPack) {
+      detail::pack_panel<K, LDA>(a + i0, pack, m0, m1);
+      if (rows > 16) {
+        detail::gemm_panel<2, N, K, 32, BK, BJ, LDC, E>(pack, b, c + i0, panel_aux, m0, m1);
+      } else {
+        detail::gemm_panel<1, N, K, 32, BK, BJ, LDC, E>(pack, b, c + i0, panel_aux, m0, m1);
+      }
+    } else if (rows > 16) {
+      detail::gemm_panel<2, N, K, LDA, BK, BJ, LDC, E>(a + i0, b, c + i0, panel_aux, m0, m1);
     } else {
-      detail::gemm_panel<1, N, K, LDA, BK, BJ, LDC, Accumulate>(a + i0, b, c + i0, m0, m1);
+      detail::gemm_panel<1, N, K, LDA, BK, BJ, LDC, E>(a + i0, b, c + i0, panel_aux, m0, m1);
     }
+  }
+}
+
+// out(i) (+)= sum_j x(i, j) for column-major x (M x N, leading dimension M): the bias gradient.
+// Four column streams at a time, so that the additions do not wait on each other.
+template <int M, int N>
+inline void row_sums(const float* x, float* out, bool accumulate) noexcept {
+  for (int i0 = 0; i0 < M; i0 += 16) {
+    const __mmask16 m = detail::lane_mask(M - i0);
+    __m512 s0 = _mm512_setzero_ps(), s1 = s0, s2 = s0, s3 = s0;
+    int j = 0;
+    for (; j + 4 <= N; j += 4) {
+      s0 = _mm512_add_ps(s0, _mm512_maskz_loadu_ps(m, x + i0 + (j + 0) * M));
+      s1 = _mm512_add_ps(s1, _mm512_maskz_loadu_ps(m, x + i0 + (j + 1) * M));
+      s2 = _mm512_add_ps(s2, _mm512_maskz_loadu_ps(m, x + i0 + (j + 2) * M));
+      s3 = _mm512_add_ps(s3, _mm512_maskz_loadu_ps(m, x + i0 + (j + 3) * M));
+    }
+    for (; j < N; ++j) s0 = _mm512_add_ps(s0, _mm512_maskz_loadu_ps(m, x + i0 + j * M));
+    __m512 sum = _mm512_add_ps(_mm512_add_ps(s0, s1), _mm512_add_ps(s2, s3));
+    if (accumulate) sum = _mm512_add_ps(sum, _mm512_maskz_loadu_ps(m, out + i0));
+    _mm512_mask_storeu_ps(out + i0, m, sum);
   }
 }
 
@@ -92,8 +252,17 @@ namespace ccge::nn::kernels::avx512 {
 inline constexpr bool kAvailable = false;
 
 // Declared so that callers can name it under `if constexpr (kAvailable)`; never instantiated.
-template <int M, int N, int K, int LDA, int BK, int BJ, int LDC, bool Accumulate>
-inline void gemm(const float*, const float*, float*) noexcept {
+template <int M, int N, int K, int LDA, int BK, int BJ, int LDC, Epilogue E>
+inline void gemm(const float*, const float*, float*, const float* = nullptr,
+                 float* = nullptr) noexcept {
+  static_assert(M < 0, "no AVX-512 on this target: check kernels::avx512::kAvailable first");
+}
+template <int M, int N, int K, int LDA, int BK, int BJ, int LDC, Epilogue E>
+inline void gemm_transposed_a(const float*, const float*, float*, const float*, float*) noexcept {
+  static_assert(M < 0, "no AVX-512 on this target: check kernels::avx512::kAvailable first");
+}
+template <int M, int N>
+inline void row_sums(const float*, float*, bool) noexcept {
   static_assert(M < 0, "no AVX-512 on this target: check kernels::avx512::kAvailable first");
 }
 }  // namespace ccge::nn::kernels::avx512

@@ -147,47 +147,6 @@ TEST(GemmAvx512, TransposedPanelsMatchLoops) {
   check_gemm<256, 13, 256, false, Epilogue::ReLUMask, true>();
 }
 
-// P(M x NOut) = A B stored transposed (c[o + i * NOut]), for layers with few outputs.
-template <int M, int NOut, int K, bool RowMajorA, Epilogue E>
-void check_narrow() {
-  alignas(64) static float a[M * K], b[K * NOut], c[M * NOut], bias[NOut];
-  alignas(64) static float pack[ccge::nn::kernels::avx512::pack_floats(K)];
-  static double want[M * NOut];
-  ccge::Rng rng(M * 100 + NOut * 10 + K);
-  for (float& v : a) v = rng.normal();
-  for (float& v : b) v = rng.normal();
-  for (float& v : bias) v = rng.normal();
-  for (int i = 0; i < M * NOut; ++i) {
-    c[i] = rng.normal();
-    want[i] = E == Epilogue::Accumulate ? c[i] : 0.0;
-  }
-  // B(k, o) = b[o + k * NOut] (a weight matrix W(o, k) read as W^T, or a batch of deltas)
-  for (int i = 0; i < M; ++i)
-    for (int o = 0; o < NOut; ++o) {
-      double& w = want[o + i * NOut];
-      for (int k = 0; k < K; ++k)
-        w += double(RowMajorA ? a[k + i * K] : a[i + k * M]) * b[o + k * NOut];
-      if (E == Epilogue::Bias) w += bias[o];
-    }
-  constexpr int LDA = RowMajorA ? K : M;
-  ccge::nn::kernels::avx512::gemm_to_transposed<M, NOut, K, LDA, NOut, 1, RowMajorA, E>(a, b, c,
-                                                                                        bias, pack);
-  for (int i = 0; i < M * NOut; ++i)
-    ASSERT_NEAR(c[i], want[i], 1e-4 * (1 + std::abs(want[i])))
-        << M << "x" << NOut << "x" << K << " epilogue " << int(E) << " element " << i;
-}
-
-TEST(GemmAvx512, NarrowOutputsMatchLoops) {
-  check_narrow<32, 1, 16, true, Epilogue::Bias>();
-  check_narrow<64, 2, 64, true, Epilogue::Bias>();
-  check_narrow<256, 8, 256, true, Epilogue::Bias>();
-  check_narrow<96, 16, 48, true, Epilogue::Overwrite>();
-  check_narrow<64, 2, 64, false, Epilogue::Overwrite>();
-  check_narrow<64, 8, 37, false, Epilogue::Accumulate>();
-  check_narrow<256, 2, 256, false, Epilogue::Accumulate>();  // packed panels
-  check_narrow<32, 5, 3, false, Epilogue::Overwrite>();
-}
-
 TEST(GemmAvx512, RowSumsMatchLoops) {
   alignas(64) static float x[37 * 29], out[37];
   ccge::Rng rng(5);
@@ -210,49 +169,7 @@ TEST(GemmAvx512, MatchesLoopsOnEveryTail) {
 TEST(GemmAvx512, FusedEpiloguesMatchLoops) { GTEST_SKIP() << "built without AVX-512"; }
 TEST(GemmAvx512, PackedPanelsMatchLoops) { GTEST_SKIP() << "built without AVX-512"; }
 TEST(GemmAvx512, TransposedPanelsMatchLoops) { GTEST_SKIP() << "built without AVX-512"; }
-// P(M x NOut) = A B stored transposed (c[o + i * NOut]), for layers with few outputs.
-template <int M, int NOut, int K, bool RowMajorA, Epilogue E>
-void check_narrow() {
-  alignas(64) static float a[M * K], b[K * NOut], c[M * NOut], bias[NOut];
-  alignas(64) static float pack[ccge::nn::kernels::avx512::pack_floats(K)];
-  static double want[M * NOut];
-  ccge::Rng rng(M * 100 + NOut * 10 + K);
-  for (float& v : a) v = rng.normal();
-  for (float& v : b) v = rng.normal();
-  for (float& v : bias) v = rng.normal();
-  for (int i = 0; i < M * NOut; ++i) {
-    c[i] = rng.normal();
-    want[i] = E == Epilogue::Accumulate ? c[i] : 0.0;
-  }
-  // B(k, o) = b[o + k * NOut] (a weight matrix W(o, k) read as W^T, or a batch of deltas)
-  for (int i = 0; i < M; ++i)
-    for (int o = 0; o < NOut; ++o) {
-      double& w = want[o + i * NOut];
-      for (int k = 0; k < K; ++k)
-        w += double(RowMajorA ? a[k + i * K] : a[i + k * M]) * b[o + k * NOut];
-      if (E == Epilogue::Bias) w += bias[o];
-    }
-  constexpr int LDA = RowMajorA ? K : M;
-  ccge::nn::kernels::avx512::gemm_to_transposed<M, NOut, K, LDA, NOut, 1, RowMajorA, E>(a, b, c,
-                                                                                        bias, pack);
-  for (int i = 0; i < M * NOut; ++i)
-    ASSERT_NEAR(c[i], want[i], 1e-4 * (1 + std::abs(want[i])))
-        << M << "x" << NOut << "x" << K << " epilogue " << int(E) << " element " << i;
-}
-
-TEST(GemmAvx512, NarrowOutputsMatchLoops) {
-  check_narrow<32, 1, 16, true, Epilogue::Bias>();
-  check_narrow<64, 2, 64, true, Epilogue::Bias>();
-  check_narrow<256, 8, 256, true, Epilogue::Bias>();
-  check_narrow<96, 16, 48, true, Epilogue::Overwrite>();
-  check_narrow<64, 2, 64, false, Epilogue::Overwrite>();
-  check_narrow<64, 8, 37, false, Epilogue::Accumulate>();
-  check_narrow<256, 2, 256, false, Epilogue::Accumulate>();  // packed panels
-  check_narrow<32, 5, 3, false, Epilogue::Overwrite>();
-}
-
 TEST(GemmAvx512, RowSumsMatchLoops) { GTEST_SKIP() << "built without AVX-512"; }
-TEST(GemmAvx512, NarrowOutputsMatchLoops) { GTEST_SKIP() << "built without AVX-512"; }
 #endif
 
 }  // namespace

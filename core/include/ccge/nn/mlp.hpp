@@ -342,17 +342,6 @@ class Mlp {
     if constexpr (L + 1 < kLayers) init_layer<L + 1>(rng);
   }
 
-  // Layers with at most 8 outputs run their batched forward and weight-gradient products
-  // transposed (kernels::avx512::gemm_to_transposed), where the shapes allow it.
-  template <int L, int Batch>
-  static constexpr bool kNarrowForward = kUseAvx512Gemm&& Batch > 2 && kOut<L> <= 8 &&
-                                         kernels::avx512::supports_narrow_output(Batch, kOut<L>) &&
-                                         kernels::avx512::supports_transposed_a(Batch, kIn<L>);
-  template <int L, int Batch>
-  static constexpr bool kNarrowWeightGradient = kUseAvx512Gemm&& Batch > 2 && kOut<L> <= 8 &&
-                                                kernels::avx512::supports_narrow_output(kIn<L>,
-                                                                                        kOut<L>);
-
   // Whether the AVX-512 input-gradient product of layer L also applies the ReLU derivative of
   // layer L - 1 (its epilogue), so that backward_layer<L - 1> must not.
   template <int L, int Batch>
@@ -415,13 +404,6 @@ class Mlp {
       // products sharing their weight loads are faster (bench_learner ActPart).
       kernels::matvec2_bias<T, kOut<L>, kIn<L>>(weight<L>().data(), bias<L>().data(),
                                                 layer_input<L>(ws).data(), y.data());
-    } else if constexpr (kNarrowForward<L, Batch>) {
-      // Few outputs: the product runs with the batch along the vector lanes (bias fused).
-      kernels::avx512::gemm_to_transposed<Batch, kOut<L>, kIn<L>, kIn<L>, kOut<L>, 1, true,
-                                          kernels::avx512::Epilogue::Bias>(
-          layer_input<L>(ws).data(), weight<L>().data(), y.data(), bias<L>().data(),
-          ws.pack_scratch());
-      activate_in_place<kActivation<L>>(y);
     } else if constexpr (kUseAvx512Gemm) {
       // The bias (and a ReLU) are the kernel's epilogue: no separate pass over y.
       using kernels::avx512::Epilogue;
@@ -456,18 +438,7 @@ class Mlp {
       if constexpr (kUseAvx512Gemm) {
         // gw(Out x In) = dz(Out x Batch) * x^T: B(k = sample, j = input) = x[j + k * In].
         using kernels::avx512::Epilogue;
-        if constexpr (kNarrowWeightGradient<L, Batch>) {
-          // Few outputs: gw^T(In x Out) = x dz^T, inputs along the lanes, stored transposed.
-          if (options.accumulate) {
-            kernels::avx512::gemm_to_transposed<kIn<L>, kOut<L>, Batch, kIn<L>, kOut<L>, 1, false,
-                                                Epilogue::Accumulate>(
-                x.data(), dz.data(), gw.data(), nullptr, ws.pack_scratch());
-          } else {
-            kernels::avx512::gemm_to_transposed<kIn<L>, kOut<L>, Batch, kIn<L>, kOut<L>, 1, false,
-                                                Epilogue::Overwrite>(x.data(), dz.data(), gw.data(),
-                                                                     nullptr, ws.pack_scratch());
-          }
-        } else if (options.accumulate) {
+        if (options.accumulate) {
           kernels::avx512::gemm<kOut<L>, kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>,
                                 Epilogue::Accumulate>(dz.data(), x.data(), gw.data(), nullptr,
                                                       ws.pack_scratch());

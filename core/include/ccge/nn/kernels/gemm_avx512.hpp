@@ -37,10 +37,6 @@ constexpr bool packs_a(int lda, int k) noexcept { return lda % 256 == 0 && k >= 
 constexpr bool supports_transposed_a(int m, int k) noexcept {
   return m >= 32 && m % 32 == 0 && k >= 16 && k % 16 == 0;
 }
-// Whether gemm_to_transposed supports M rows (of the product) and NOut outputs.
-constexpr bool supports_narrow_output(int m, int n_out) noexcept {
-  return m >= 32 && m % 32 == 0 && n_out >= 1 && n_out <= 16;
-}
 // Floats of `pack` such a product needs.
 constexpr int pack_floats(int k) noexcept { return 32 * k; }
 
@@ -200,70 +196,6 @@ inline void gemm_transposed_a(const float* a, const float* b, float* c, const fl
   }
 }
 
-// Narrow outputs (a layer with 1-16 outputs, where a 32-row tile of C would be mostly empty):
-// the product is computed transposed, P(M x NOut) = A(M x K) B(K x NOut), with the long
-// dimension (the batch for a forward pass, the layer's inputs for a weight gradient) along the
-// vector lanes, and each 16 x NOut block is transposed in registers on its way out:
-//   c[o + i * NOut] = epilogue(P(i, o))     (C = P^T, column-major NOut x M)
-// Epilogues: Overwrite, Accumulate (C += P^T) and Bias (C = P^T + bias, NOut values in aux).
-// RowMajorA: A(i, k) = a[k + i * LDA], transposed while packing (a batch of layer inputs
-// read as samples x features); else A(i, k) = a[i + k * LDA], packed as packs_a says.
-template <int M, int NOut, int K, int LDA, int BK, int BJ, bool RowMajorA, Epilogue E>
-inline void gemm_to_transposed(const float* a, const float* b, float* c, const float* aux,
-                               float* pack) noexcept {
-  static_assert(supports_narrow_output(M, NOut), "whole 32-row panels and 1-16 outputs only");
-  static_assert(E == Epilogue::Overwrite || E == Epilogue::Accumulate || E == Epilogue::Bias,
-                "narrow outputs take Overwrite, Accumulate or Bias");
-  static_assert(!RowMajorA || supports_transposed_a(M, K), "row-major A: K must be 16-wide blocks");
-  constexpr bool kPack = RowMajorA || packs_a(LDA, K);
-  constexpr int kLda = kPack ? 32 : LDA;
-  const __mmask16 out_mask = detail::lane_mask(NOut);
-  __m512 bias = _mm512_setzero_ps();
-  if constexpr (E == Epilogue::Bias) bias = _mm512_maskz_loadu_ps(out_mask, aux);
-  for (int i0 = 0; i0 < M; i0 += 32) {
-    const float* panel = a + i0;
-    if constexpr (RowMajorA) {
-      detail::pack_transposed_panel<K, LDA>(a + i0 * LDA, pack);
-      panel = pack;
-    } else if constexpr (kPack) {
-      detail::pack_panel<K, LDA>(a + i0, pack, 0xFFFF, 0xFFFF);
-      panel = pack;
-    }
-    __m512 r0[16], r1[16];
-#pragma GCC unroll 16
-    for (int j = 0; j < 16; ++j) {
-      r0[j] = _mm512_setzero_ps();
-      r1[j] = _mm512_setzero_ps();
-    }
-    for (int k = 0; k < K; ++k) {
-      const __m512 a0 = _mm512_loadu_ps(panel + k * kLda);
-      const __m512 a1 = _mm512_loadu_ps(panel + 16 + k * kLda);
-#pragma GCC unroll 16
-      for (int j = 0; j < NOut; ++j) {
-        const __m512 bkj = _mm512_set1_ps(b[k * BK + j * BJ]);
-        r0[j] = _mm512_fmadd_ps(a0, bkj, r0[j]);
-        r1[j] = _mm512_fmadd_ps(a1, bkj, r1[j]);
-      }
-    }
-    detail::transpose16x16(r0);
-    detail::transpose16x16(r1);
-#pragma GCC unroll 16
-    for (int i = 0; i < 16; ++i) {
-      float* row0 = c + (i0 + i) * NOut;
-      float* row1 = c + (i0 + 16 + i) * NOut;
-      if constexpr (E == Epilogue::Bias) {
-        r0[i] = _mm512_add_ps(r0[i], bias);
-        r1[i] = _mm512_add_ps(r1[i], bias);
-      } else if constexpr (E == Epilogue::Accumulate) {
-        r0[i] = _mm512_add_ps(r0[i], _mm512_maskz_loadu_ps(out_mask, row0));
-        r1[i] = _mm512_add_ps(r1[i], _mm512_maskz_loadu_ps(out_mask, row1));
-      }
-      _mm512_mask_storeu_ps(row0, out_mask, r0[i]);
-      _mm512_mask_storeu_ps(row1, out_mask, r1[i]);
-    }
-  }
-}
-
 // `aux`: the bias (Bias, BiasReLU) or the mask source (ReLUMask), else unused. `pack`: scratch
 // of pack_floats(K) floats when packs_a(LDA, K), else unused (may be null).
 template <int M, int N, int K, int LDA, int BK, int BJ, int LDC, Epilogue E>
@@ -327,10 +259,6 @@ inline void gemm(const float*, const float*, float*, const float* = nullptr,
 }
 template <int M, int N, int K, int LDA, int BK, int BJ, int LDC, Epilogue E>
 inline void gemm_transposed_a(const float*, const float*, float*, const float*, float*) noexcept {
-  static_assert(M < 0, "no AVX-512 on this target: check kernels::avx512::kAvailable first");
-}
-template <int M, int NOut, int K, int LDA, int BK, int BJ, bool RowMajorA, Epilogue E>
-inline void gemm_to_transposed(const float*, const float*, float*, const float*, float*) noexcept {
   static_assert(M < 0, "no AVX-512 on this target: check kernels::avx512::kAvailable first");
 }
 template <int M, int N>

@@ -197,6 +197,10 @@ TEST(Mlp, BatchedFloatMatchesDouble) {
                                      Mlp<double, 26, 64, 64, 2, ReLU>, 37>(2);
   check_batched_float_against_double<Mlp<float, 32, 256, 256, 2, ReLU, Softplus>,
                                      Mlp<double, 32, 256, 256, 2, ReLU, Softplus>, 64>(3);
+  check_batched_float_against_double<Mlp<float, 24, 64, 64, 2, ReLU>,
+                                     Mlp<double, 24, 64, 64, 2, ReLU>, 64>(6);
+  check_batched_float_against_double<Mlp<float, 20, 256, 256, 8, ReLU>,
+                                     Mlp<double, 20, 256, 256, 8, ReLU>, 256>(7);
   check_batched_float_against_double<Mlp<float, 20, 48, 33, 8, Tanh>,
                                      Mlp<double, 20, 48, 33, 8, Tanh>, 5>(4);
   check_batched_float_against_double<Mlp<float, 9, 16, 3, ReLU>, Mlp<double, 9, 16, 3, ReLU>, 2>(5);

@@ -345,8 +345,8 @@ class Mlp {
   // Whether the AVX-512 input-gradient product of layer L also applies the ReLU derivative of
   // layer L - 1 (its epilogue), so that backward_layer<L - 1> must not.
   template <int L, int Batch>
-  static constexpr bool kFusesDerivative =
-      kUseAvx512Gemm&& Batch > 1 && L > 0 && kActivation<(L > 0 ? L - 1 : 0)> == Activation::ReLU;
+  static constexpr bool kFusesDerivative = kUseAvx512Gemm && (Batch > 1) && (L > 0) &&
+                                           (kActivation<(L > 0 ? L - 1 : 0)> == Activation::ReLU);
 
   // out(In x Batch) = W_L^T dz. With AVX-512 the kernel needs W^T column-major, so the weights
   // are transposed into the workspace first (In x Out copies against In x Out x Batch FMAs).

@@ -353,29 +353,22 @@ class Mlp {
   // With kFusesDerivative<L>, out is also masked by the ReLU derivative of layer L - 1.
   template <int L, int Batch, typename DerivedDz>
   void input_gradient_product(Workspace<Batch>& ws, const DerivedDz& dz, T* out) const noexcept {
-    if constexpr (kUseAvx512Gemm && Batch > 1 &&
-                  kernels::avx512::supports_transposed_a(kIn<L>, kOut<L>)) {
-      // W's columns are W^T's rows: the kernel transposes them while packing its panels.
+    if constexpr (kUseAvx512Gemm && Batch > 1) {
       using kernels::avx512::Epilogue;
       constexpr Epilogue kEpilogue =
           kFusesDerivative<L, Batch> ? Epilogue::ReLUMask : Epilogue::Overwrite;
       const T* mask = nullptr;
       if constexpr (kFusesDerivative<L, Batch>) mask = ws.template activation<L - 1>().data();
-      kernels::avx512::gemm_transposed_a<kIn<L>, Batch, kOut<L>, kOut<L>, 1, kOut<L>, kIn<L>,
-                                         kEpilogue>(weight<L>().data(), dz.data(), out, mask,
-                                                    ws.pack_scratch());
-    } else if constexpr (kUseAvx512Gemm && Batch > 1) {
-      using kernels::avx512::Epilogue;
-      Eigen::Map<Eigen::Matrix<T, kIn<L>, kOut<L>>, Eigen::AlignedMax> wt(ws.transpose_scratch());
-      wt = weight<L>().transpose();
-      if constexpr (kFusesDerivative<L, Batch>) {
-        kernels::avx512::gemm<kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>, kIn<L>,
-                              Epilogue::ReLUMask>(
-            wt.data(), dz.data(), out, ws.template activation<L - 1>().data(), ws.pack_scratch());
+      if constexpr (kernels::avx512::supports_transposed_a(kIn<L>, kOut<L>)) {
+        // W's columns are W^T's rows: the kernel transposes them while packing its panels.
+        kernels::avx512::gemm_transposed_a<kIn<L>, Batch, kOut<L>, kOut<L>, 1, kOut<L>, kIn<L>,
+                                           kEpilogue>(weight<L>().data(), dz.data(), out, mask,
+                                                      ws.pack_scratch());
       } else {
-        kernels::avx512::gemm<kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>, kIn<L>,
-                              Epilogue::Overwrite>(wt.data(), dz.data(), out, nullptr,
-                                                   ws.pack_scratch());
+        Eigen::Map<Eigen::Matrix<T, kIn<L>, kOut<L>>, Eigen::AlignedMax> wt(ws.transpose_scratch());
+        wt = weight<L>().transpose();
+        kernels::avx512::gemm<kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>, kIn<L>, kEpilogue>(
+            wt.data(), dz.data(), out, mask, ws.pack_scratch());
       }
     } else {
       Eigen::Map<BatchMatrix<kIn<L>, Batch>, Eigen::AlignedMax>{out}.noalias() =
@@ -395,6 +388,9 @@ class Mlp {
 
   template <int Batch, int L>
   void forward_layer(Workspace<Batch>& ws) const noexcept {
+    // The batched AVX-512 product applies a ReLU itself; every other path activates after.
+    constexpr bool kFusedRelu =
+        kUseAvx512Gemm && (Batch > 2) && (kActivation<L> == Activation::ReLU);
     auto y = ws.template activation<L>();
     if constexpr (Batch == 1) {
       kernels::matvec_bias<T, kOut<L>, kIn<L>>(weight<L>().data(), bias<L>().data(),
@@ -407,18 +403,16 @@ class Mlp {
     } else if constexpr (kUseAvx512Gemm) {
       // The bias (and a ReLU) are the kernel's epilogue: no separate pass over y.
       using kernels::avx512::Epilogue;
-      constexpr bool kRelu = kActivation<L> == Activation::ReLU;
       kernels::avx512::gemm<kOut<L>, Batch, kIn<L>, kOut<L>, 1, kIn<L>, kOut<L>,
-                            kRelu ? Epilogue::BiasReLU : Epilogue::Bias>(
+                            kFusedRelu ? Epilogue::BiasReLU : Epilogue::Bias>(
           weight<L>().data(), layer_input<L>(ws).data(), y.data(), bias<L>().data(),
           ws.pack_scratch());
-      if constexpr (!kRelu) activate_in_place<kActivation<L>>(y);
     } else {
       // Start from the bias: the product accumulates into y, which saves a pass over it.
       y = bias<L>().template replicate<1, Batch>();
       y.noalias() += weight<L>() * layer_input<L>(ws);
     }
-    if constexpr (Batch <= 2 || !kUseAvx512Gemm) activate_in_place<kActivation<L>>(y);
+    if constexpr (!kFusedRelu) activate_in_place<kActivation<L>>(y);
     if constexpr (L + 1 < kLayers) forward_layer<Batch, L + 1>(ws);
   }
 

@@ -12,58 +12,96 @@
 
 namespace {
 
-template <int Out, int In>
+// Relu: the kernel's fused max(0, .) (only where kMatvecFusesRelu says it exists; elsewhere
+// the call is the plain product and the check is skipped).
+template <int Out, int In, bool Relu = false>
 void check_matvec() {
-  alignas(64) float w[Out * In], b[Out], x[In], y[Out];
-  ccge::Rng rng(Out * 131 + In);
-  for (float& v : w) v = rng.normal();
-  for (float& v : b) v = rng.normal();
-  for (float& v : x) v = rng.normal();
-  ccge::nn::kernels::matvec_bias<float, Out, In>(w, b, x, y);
-  for (int i = 0; i < Out; ++i) {
-    double s = b[i];
-    for (int k = 0; k < In; ++k) s += double(w[i + k * Out]) * x[k];
-    EXPECT_NEAR(y[i], s, 1e-5 * (1 + std::abs(s))) << Out << "x" << In << " row " << i;
+  if constexpr (!Relu || ccge::nn::kernels::kMatvecFusesRelu<float, Out, In>) {
+    alignas(64) float w[Out * In], b[Out], x[In], y[Out];
+    ccge::Rng rng(Out * 131 + In);
+    for (float& v : w) v = rng.normal();
+    for (float& v : b) v = rng.normal();
+    for (float& v : x) v = rng.normal();
+    ccge::nn::kernels::matvec_bias<float, Out, In, Relu>(w, b, x, y);
+    for (int i = 0; i < Out; ++i) {
+      double s = b[i];
+      for (int k = 0; k < In; ++k) s += double(w[i + k * Out]) * x[k];
+      if (Relu && s < 0) s = 0;
+      EXPECT_NEAR(y[i], s, 1e-5 * (1 + std::abs(s)))
+          << Out << "x" << In << (Relu ? " relu" : "") << " row " << i;
+    }
   }
 }
 
-TEST(Matvec, MatchesLoops) {
-  check_matvec<1, 1>();
-  check_matvec<3, 7>();
-  check_matvec<8, 64>();
-  check_matvec<24, 7>();
-  check_matvec<64, 20>();
-  check_matvec<64, 64>();
-  check_matvec<33, 9>();
+template <int Out, int In>
+void check_matvec_both() {
+  check_matvec<Out, In, false>();
+  check_matvec<Out, In, true>();
 }
 
+TEST(Matvec, MatchesLoops) {
+  check_matvec_both<1, 1>();
+  check_matvec_both<3, 7>();
+  check_matvec_both<8, 64>();
+  check_matvec_both<8, 20>();  // a partial block of 16 inputs in the 8-output kernel
+  check_matvec_both<8, 2>();
+  check_matvec_both<8, 7>();  // odd: no 8-output kernel
+  check_matvec_both<16, 7>();
+  check_matvec_both<24, 7>();
+  check_matvec_both<48, 9>();
+  check_matvec_both<64, 20>();
+  check_matvec_both<64, 64>();
+  check_matvec_both<80, 5>();  // one 64-row block and a 16-row rest
+  check_matvec_both<256, 20>();
+  check_matvec_both<33, 9>();
+}
+
+#if defined(__AVX512F__)
+TEST(Matvec, FusesReluWhereTheKernelExists) {
+  EXPECT_TRUE((ccge::nn::kernels::kMatvecFusesRelu<float, 64, 20>));
+  EXPECT_TRUE((ccge::nn::kernels::kMatvecFusesRelu<float, 8, 64>));
+  EXPECT_FALSE((ccge::nn::kernels::kMatvecFusesRelu<float, 8, 7>));
+  EXPECT_FALSE((ccge::nn::kernels::kMatvecFusesRelu<double, 64, 64>));
+}
+#endif
+
 // Two columns at once: each column against the loops (and so against the batch-1 kernel).
-template <int Out, int In>
+template <int Out, int In, bool Relu = false>
 void check_matvec2() {
-  alignas(64) float w[Out * In], b[Out], x[2 * In], y[2 * Out];
-  ccge::Rng rng(Out * 137 + In);
-  for (float& v : w) v = rng.normal();
-  for (float& v : b) v = rng.normal();
-  for (float& v : x) v = rng.normal();
-  ccge::nn::kernels::matvec2_bias<float, Out, In>(w, b, x, y);
-  for (int c = 0; c < 2; ++c)
-    for (int i = 0; i < Out; ++i) {
-      double s = b[i];
-      for (int k = 0; k < In; ++k) s += double(w[i + k * Out]) * x[c * In + k];
-      EXPECT_NEAR(y[c * Out + i], s, 1e-5 * (1 + std::abs(s)))
-          << Out << "x" << In << " column " << c << " row " << i;
-    }
+  if constexpr (!Relu || ccge::nn::kernels::kMatvecFusesRelu<float, Out, In>) {
+    alignas(64) static float w[Out * In], b[Out], x[2 * In], y[2 * Out];
+    ccge::Rng rng(Out * 137 + In);
+    for (float& v : w) v = rng.normal();
+    for (float& v : b) v = rng.normal();
+    for (float& v : x) v = rng.normal();
+    ccge::nn::kernels::matvec2_bias<float, Out, In, Relu>(w, b, x, y);
+    for (int c = 0; c < 2; ++c)
+      for (int i = 0; i < Out; ++i) {
+        double s = b[i];
+        for (int k = 0; k < In; ++k) s += double(w[i + k * Out]) * x[c * In + k];
+        if (Relu && s < 0) s = 0;
+        EXPECT_NEAR(y[c * Out + i], s, 1e-5 * (1 + std::abs(s)))
+            << Out << "x" << In << (Relu ? " relu" : "") << " column " << c << " row " << i;
+      }
+  }
+}
+
+template <int Out, int In>
+void check_matvec2_both() {
+  check_matvec2<Out, In, false>();
+  check_matvec2<Out, In, true>();
 }
 
 TEST(Matvec, TwoColumnsMatchLoops) {
-  check_matvec2<1, 1>();
-  check_matvec2<2, 64>();
-  check_matvec2<3, 7>();
-  check_matvec2<8, 64>();
-  check_matvec2<64, 28>();
-  check_matvec2<64, 64>();
-  check_matvec2<33, 9>();
-  check_matvec2<256, 256>();
+  check_matvec2_both<1, 1>();
+  check_matvec2_both<2, 64>();
+  check_matvec2_both<3, 7>();
+  check_matvec2_both<8, 64>();
+  check_matvec2_both<8, 20>();
+  check_matvec2_both<64, 28>();
+  check_matvec2_both<64, 64>();
+  check_matvec2_both<33, 9>();
+  check_matvec2_both<256, 256>();
 }
 
 #if defined(__AVX512F__)

@@ -388,18 +388,20 @@ class Mlp {
 
   template <int Batch, int L>
   void forward_layer(Workspace<Batch>& ws) const noexcept {
-    // The batched AVX-512 product applies a ReLU itself; every other path activates after.
+    // The AVX-512 kernels (batched product, and the matrix-vector ones for most shapes) apply
+    // a ReLU on their store; every other path activates after.
     constexpr bool kFusedRelu =
-        kUseAvx512Gemm && (Batch > 2) && (kActivation<L> == Activation::ReLU);
+        (kActivation<L> == Activation::ReLU) &&
+        (Batch > 2 ? kUseAvx512Gemm : kernels::kMatvecFusesRelu<T, kOut<L>, kIn<L>>);
     auto y = ws.template activation<L>();
     if constexpr (Batch == 1) {
-      kernels::matvec_bias<T, kOut<L>, kIn<L>>(weight<L>().data(), bias<L>().data(),
-                                               layer_input<L>(ws).data(), y.data());
+      kernels::matvec_bias<T, kOut<L>, kIn<L>, kFusedRelu>(weight<L>().data(), bias<L>().data(),
+                                                           layer_input<L>(ws).data(), y.data());
     } else if constexpr (Batch == 2) {
       // Latency-bound at this width: the GEMM's tiles are mostly empty; two matrix-vector
       // products sharing their weight loads are faster (bench_learner ActPart).
-      kernels::matvec2_bias<T, kOut<L>, kIn<L>>(weight<L>().data(), bias<L>().data(),
-                                                layer_input<L>(ws).data(), y.data());
+      kernels::matvec2_bias<T, kOut<L>, kIn<L>, kFusedRelu>(weight<L>().data(), bias<L>().data(),
+                                                            layer_input<L>(ws).data(), y.data());
     } else if constexpr (kUseAvx512Gemm) {
       // The bias (and a ReLU) are the kernel's epilogue: no separate pass over y.
       using kernels::avx512::Epilogue;

@@ -1,11 +1,15 @@
 // Batch-1 dense layer y = W x + b (W column-major, Out x In): the inner loop of policy
 // inference; and matvec2_bias, the same for two input columns at once (the CCGE decision
-// evaluates each critic at the policy's and the oracle's action). Three paths, chosen at
+// evaluates each critic at the policy's and the oracle's action). Four paths, chosen at
 // compile time:
 //  - Cortex-M4F/M7, float, Out % 8 == 0: the hand-scheduled kernel (kernels/cortex_m.hpp);
-//  - SIMD targets (Eigen vectorises, e.g. x86 AVX2/AVX-512): a sum of weight columns scaled
-//    by the inputs, with several accumulators so that consecutive FMAs do not wait on each
-//    other (docs/benchmarks.md: ~0.13 us at 20-64-64-8 where Eigen's GEMV took 0.26);
+//  - AVX-512, float, Out % 16 == 0 or Out == 8: intrinsics, fully unrolled over the inputs,
+//    two interleaved accumulator sets per 64-row block, the ReLU applied on the store when
+//    asked (kMatvecFusesRelu); eight outputs take two weight columns per 16-lane load. At
+//    these sizes the layer is bound by L1 load bandwidth (one weight vector per FMA), so
+//    what is saved is every pass that is not a weight load (docs/benchmarks.md);
+//  - other SIMD targets (Eigen vectorises, e.g. AVX2): a sum of weight columns scaled by the
+//    inputs, with several accumulators so that consecutive FMAs do not wait on each other;
 //  - otherwise Eigen's matrix-vector product.
 #pragma once
 
@@ -20,11 +24,109 @@
 
 namespace ccge::nn::kernels {
 
+// Whether matvec_bias / matvec2_bias<..., Relu = true> exist for this shape: the kernel then
+// applies max(0, .) on its store and the caller skips its activation pass.
 template <typename T, int Out, int In>
+inline constexpr bool kMatvecFusesRelu =
+#if defined(__AVX512F__)
+    std::is_same_v<T, float> && (Out % 16 == 0 || (Out == 8 && In % 2 == 0));
+#else
+    false;
+#endif
+
+#if defined(__AVX512F__)
+namespace detail {
+inline __m512 relu_if(__m512 v, bool relu) noexcept {
+  return relu ? _mm512_max_ps(v, _mm512_setzero_ps()) : v;
+}
+
+// Rows [r0, r0 + 16 RB) of y = W x + b. Two accumulator sets (even and odd k) give 2 RB
+// independent FMA chains; the loop over k has a compile-time trip count and is unrolled.
+template <int RB, int Out, int In, bool Relu>
+inline void matvec_rows_avx512(const float* w, const float* b, const float* x, float* y,
+                               int r0) noexcept {
+  __m512 even[RB], odd[RB];
+#pragma GCC unroll 16
+  for (int i = 0; i < RB; ++i) {
+    even[i] = _mm512_loadu_ps(b + r0 + 16 * i);
+    odd[i] = _mm512_setzero_ps();
+  }
+  const float* col = w + r0;
+#pragma GCC unroll 32
+  for (int k = 0; k + 2 <= In; k += 2) {
+    const __m512 s0 = _mm512_set1_ps(x[k]), s1 = _mm512_set1_ps(x[k + 1]);
+#pragma GCC unroll 16
+    for (int i = 0; i < RB; ++i) {
+      even[i] = _mm512_fmadd_ps(_mm512_loadu_ps(col + k * Out + 16 * i), s0, even[i]);
+      odd[i] = _mm512_fmadd_ps(_mm512_loadu_ps(col + (k + 1) * Out + 16 * i), s1, odd[i]);
+    }
+  }
+  if constexpr (In % 2 != 0) {
+    const __m512 s = _mm512_set1_ps(x[In - 1]);
+#pragma GCC unroll 16
+    for (int i = 0; i < RB; ++i)
+      even[i] = _mm512_fmadd_ps(_mm512_loadu_ps(col + (In - 1) * Out + 16 * i), s, even[i]);
+  }
+#pragma GCC unroll 16
+  for (int i = 0; i < RB; ++i)
+    _mm512_storeu_ps(y + r0 + 16 * i, relu_if(_mm512_add_ps(even[i], odd[i]), Relu));
+}
+
+// Eight outputs: columns k and k + 1 are one 16-lane vector of W; the matching inputs
+// [x_k x8, x_(k+1) x8] are spread from a vector of 16 inputs by a permute. Four accumulators;
+// the two halves are added at the end. In must be even.
+template <int In, bool Relu>
+inline void matvec8_avx512(const float* w, const float* b, const float* x, float* y) noexcept {
+  static_assert(In % 2 == 0);
+  __m512 acc[4] = {_mm512_setzero_ps(), _mm512_setzero_ps(), _mm512_setzero_ps(),
+                   _mm512_setzero_ps()};
+  const __m512i pair = _mm512_set_epi32(1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0);
+#pragma GCC unroll 16
+  for (int k = 0; k < In; k += 16) {
+    constexpr int kFull = In / 16;
+    const int left = In - k;  // inputs from k on (the last block may be partial)
+    const __m512 xv = k / 16 < kFull
+                          ? _mm512_loadu_ps(x + k)
+                          : _mm512_maskz_loadu_ps(static_cast<__mmask16>((1u << left) - 1u), x + k);
+#pragma GCC unroll 8
+    for (int p = 0; p < 8; ++p) {
+      if (2 * p >= left) break;
+      const __m512 s = _mm512_permutexvar_ps(_mm512_add_epi32(pair, _mm512_set1_epi32(2 * p)), xv);
+      acc[p & 3] = _mm512_fmadd_ps(_mm512_loadu_ps(w + (k + 2 * p) * 8), s, acc[p & 3]);
+    }
+  }
+  const __m512 sum = _mm512_add_ps(_mm512_add_ps(acc[0], acc[1]), _mm512_add_ps(acc[2], acc[3]));
+  __m256 r = _mm256_add_ps(_mm512_castps512_ps256(sum), _mm512_extractf32x8_ps(sum, 1));
+  r = _mm256_add_ps(r, _mm256_loadu_ps(b));
+  if constexpr (Relu) r = _mm256_max_ps(r, _mm256_setzero_ps());
+  _mm256_storeu_ps(y, r);
+}
+
+template <int Out, int In, bool Relu>
+inline void matvec_avx512(const float* w, const float* b, const float* x, float* y) noexcept {
+  if constexpr (Out == 8) {
+    matvec8_avx512<In, Relu>(w, b, x, y);
+  } else {
+    // Row blocks of 64 (8 chains, 8 of the 32 registers), then the remainder.
+    constexpr int kFull = Out / 64, kRest = (Out % 64) / 16;
+    for (int blk = 0; blk < kFull; ++blk)
+      matvec_rows_avx512<4, Out, In, Relu>(w, b, x, y, 64 * blk);
+    if constexpr (kRest > 0) matvec_rows_avx512<kRest, Out, In, Relu>(w, b, x, y, 64 * kFull);
+  }
+}
+}  // namespace detail
+#endif
+
+template <typename T, int Out, int In, bool Relu = false>
 inline void matvec_bias(const T* w, const T* b, const T* x, T* y) noexcept {
+  static_assert(!Relu || kMatvecFusesRelu<T, Out, In>, "no fused ReLU for this shape");
   using Vec = Eigen::Matrix<T, Out, 1>;
   if constexpr (std::is_same_v<T, float> && cortex_m::kHasMatvecKernel && Out % 8 == 0) {
     cortex_m::matvec_bias<Out, In>(w, b, x, y);
+#if defined(__AVX512F__)
+  } else if constexpr (kMatvecFusesRelu<T, Out, In>) {
+    detail::matvec_avx512<Out, In, Relu>(w, b, x, y);
+#endif
   } else {
 #if defined(EIGEN_VECTORIZE)
     // Independent accumulators hide the FMA latency: narrow outputs need more of them
@@ -59,7 +161,7 @@ inline void matvec_bias(const T* w, const T* b, const T* x, T* y) noexcept {
 namespace detail {
 // Rows [r0, r0 + 16 RB) of both columns. Four accumulator sets (two columns x two interleaved
 // k phases) give 4 RB independent FMA chains; each weight vector is loaded once for both.
-template <int RB, int Out, int In>
+template <int RB, int Out, int In, bool Relu>
 inline void matvec2_rows_avx512(const float* w, const float* b, const float* x0, const float* x1,
                                 float* y0, float* y1, int r0) noexcept {
   __m512 a0[RB], a1[RB], c0[RB], c1[RB];
@@ -96,23 +198,24 @@ inline void matvec2_rows_avx512(const float* w, const float* b, const float* x0,
   }
 #pragma GCC unroll 16
   for (int i = 0; i < RB; ++i) {
-    _mm512_storeu_ps(y0 + r0 + 16 * i, _mm512_add_ps(a0[i], c0[i]));
-    _mm512_storeu_ps(y1 + r0 + 16 * i, _mm512_add_ps(a1[i], c1[i]));
+    _mm512_storeu_ps(y0 + r0 + 16 * i, relu_if(_mm512_add_ps(a0[i], c0[i]), Relu));
+    _mm512_storeu_ps(y1 + r0 + 16 * i, relu_if(_mm512_add_ps(a1[i], c1[i]), Relu));
   }
 }
 }  // namespace detail
 #endif
 
-template <typename T, int Out, int In>
+template <typename T, int Out, int In, bool Relu = false>
 inline void matvec2_bias(const T* w, const T* b, const T* x, T* y) noexcept {
+  static_assert(!Relu || kMatvecFusesRelu<T, Out, In>, "no fused ReLU for this shape");
 #if defined(__AVX512F__)
   if constexpr (std::is_same_v<T, float> && Out % 16 == 0) {
     // Row blocks of 64 (4 vectors: 16 chains, 16 of the 32 registers), then the remainder.
     constexpr int kFull = Out / 64, kRest = (Out % 64) / 16;
     for (int blk = 0; blk < kFull; ++blk)
-      detail::matvec2_rows_avx512<4, Out, In>(w, b, x, x + In, y, y + Out, 64 * blk);
+      detail::matvec2_rows_avx512<4, Out, In, Relu>(w, b, x, x + In, y, y + Out, 64 * blk);
     if constexpr (kRest > 0)
-      detail::matvec2_rows_avx512<kRest, Out, In>(w, b, x, x + In, y, y + Out, 64 * kFull);
+      detail::matvec2_rows_avx512<kRest, Out, In, Relu>(w, b, x, x + In, y, y + Out, 64 * kFull);
     return;
   }
 #endif
@@ -154,8 +257,8 @@ inline void matvec2_bias(const T* w, const T* b, const T* x, T* y) noexcept {
     return;
   }
 #endif
-  matvec_bias<T, Out, In>(w, b, x, y);
-  matvec_bias<T, Out, In>(w, b, x + In, y + Out);
+  matvec_bias<T, Out, In, Relu>(w, b, x, y);
+  matvec_bias<T, Out, In, Relu>(w, b, x + In, y + Out);
 }
 
 }  // namespace ccge::nn::kernels

@@ -5,11 +5,15 @@
 #   scripts/results_waypoints.sh [OUT_DIR] [STEPS] [SEEDS]
 # Defaults: results/waypoints, 500000 steps, 5 seeds (about 15 x 2-4 minutes on 2 cores at the
 # default 64x64 networks and batch 64).
+# Environment: RUNS, the configurations to run (default "ccge-explicit ccge-implicit sac");
+# TRAIN_FLAGS, more `ccge train` flags for every run, e.g. "--hidden 128 --batch 128".
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-results/waypoints}
 steps=${2:-500000}
 seeds=${3:-5}
+runs=${RUNS:-ccge-explicit ccge-implicit sac}
+train_flags=${TRAIN_FLAGS:-}
 # The -march=native build: the AVX-512 kernels make the runs ~2x faster than the portable one.
 ccge=${CCGE:-./build/release-native/platform/host/ccge}
 if [ ! -x "$ccge" ]; then
@@ -19,9 +23,15 @@ fi
 mkdir -p "$out"
 jobs=()
 for seed in $(seq 1 "$seeds"); do
-  jobs+=("--algo ccge --uncertainty explicit --seed $seed --out $out/ccge-explicit-$seed")
-  jobs+=("--algo ccge --uncertainty implicit --seed $seed --out $out/ccge-implicit-$seed")
-  jobs+=("--algo sac --seed $seed --out $out/sac-$seed")
+  for run in $runs; do
+    case "$run" in
+      ccge-explicit) flags="--algo ccge --uncertainty explicit" ;;
+      ccge-implicit) flags="--algo ccge --uncertainty implicit" ;;
+      sac) flags="--algo sac" ;;
+      *) echo "unknown run '$run' (ccge-explicit, ccge-implicit or sac)" >&2; exit 2 ;;
+    esac
+    jobs+=("$flags $train_flags --seed $seed --out $out/$run-$seed")
+  done
 done
 printf '%s\n' "${jobs[@]}" | xargs -P 2 -I{} sh -c \
   "$ccge train --task waypoints --steps $steps --eval-every 10000 --eval-episodes 10 \

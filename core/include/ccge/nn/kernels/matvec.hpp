@@ -40,36 +40,68 @@ inline __m512 relu_if(__m512 v, bool relu) noexcept {
   return relu ? _mm512_max_ps(v, _mm512_setzero_ps()) : v;
 }
 
-// Rows [r0, r0 + 16 RB) of y = W x + b. Two accumulator sets (even and odd k) give 2 RB
-// independent FMA chains; the loop over k has a compile-time trip count and is unrolled.
-template <int RB, int Out, int In, bool Relu>
+// Rows [r0, r0 + 16 RB) of Y = W X + b 1^T for C input columns (X and Y column-major: column
+// c of X at x + c In, of Y at y + c Out). Two accumulator sets per column (even and odd k) give
+// 2 C RB independent FMA chains; each weight vector is loaded once for all C columns, and the
+// loop over k has a compile-time trip count.
+template <int C, int RB, int Out, int In, bool Relu>
 inline void matvec_rows_avx512(const float* w, const float* b, const float* x, float* y,
                                int r0) noexcept {
-  __m512 even[RB], odd[RB];
+  __m512 even[C][RB], odd[C][RB];
 #pragma GCC unroll 16
   for (int i = 0; i < RB; ++i) {
-    even[i] = _mm512_loadu_ps(b + r0 + 16 * i);
-    odd[i] = _mm512_setzero_ps();
+    const __m512 bias = _mm512_loadu_ps(b + r0 + 16 * i);
+#pragma GCC unroll 2
+    for (int c = 0; c < C; ++c) {
+      even[c][i] = bias;
+      odd[c][i] = _mm512_setzero_ps();
+    }
   }
   const float* col = w + r0;
 #pragma GCC unroll 32
   for (int k = 0; k + 2 <= In; k += 2) {
-    const __m512 s0 = _mm512_set1_ps(x[k]), s1 = _mm512_set1_ps(x[k + 1]);
+    __m512 s0[C], s1[C];
+#pragma GCC unroll 2
+    for (int c = 0; c < C; ++c) {
+      s0[c] = _mm512_set1_ps(x[c * In + k]);
+      s1[c] = _mm512_set1_ps(x[c * In + k + 1]);
+    }
 #pragma GCC unroll 16
     for (int i = 0; i < RB; ++i) {
-      even[i] = _mm512_fmadd_ps(_mm512_loadu_ps(col + k * Out + 16 * i), s0, even[i]);
-      odd[i] = _mm512_fmadd_ps(_mm512_loadu_ps(col + (k + 1) * Out + 16 * i), s1, odd[i]);
+      const __m512 v = _mm512_loadu_ps(col + k * Out + 16 * i);
+      const __m512 u = _mm512_loadu_ps(col + (k + 1) * Out + 16 * i);
+#pragma GCC unroll 2
+      for (int c = 0; c < C; ++c) {
+        even[c][i] = _mm512_fmadd_ps(v, s0[c], even[c][i]);
+        odd[c][i] = _mm512_fmadd_ps(u, s1[c], odd[c][i]);
+      }
     }
   }
   if constexpr (In % 2 != 0) {
-    const __m512 s = _mm512_set1_ps(x[In - 1]);
 #pragma GCC unroll 16
-    for (int i = 0; i < RB; ++i)
-      even[i] = _mm512_fmadd_ps(_mm512_loadu_ps(col + (In - 1) * Out + 16 * i), s, even[i]);
+    for (int i = 0; i < RB; ++i) {
+      const __m512 v = _mm512_loadu_ps(col + (In - 1) * Out + 16 * i);
+#pragma GCC unroll 2
+      for (int c = 0; c < C; ++c)
+        even[c][i] = _mm512_fmadd_ps(v, _mm512_set1_ps(x[c * In + In - 1]), even[c][i]);
+    }
   }
 #pragma GCC unroll 16
   for (int i = 0; i < RB; ++i)
-    _mm512_storeu_ps(y + r0 + 16 * i, relu_if(_mm512_add_ps(even[i], odd[i]), Relu));
+#pragma GCC unroll 2
+    for (int c = 0; c < C; ++c)
+      _mm512_storeu_ps(y + c * Out + r0 + 16 * i,
+                       relu_if(_mm512_add_ps(even[c][i], odd[c][i]), Relu));
+}
+
+// All rows (Out % 16 == 0): blocks of 64 (4 vectors), then the remainder.
+template <int C, int Out, int In, bool Relu>
+inline void matvec_blocks_avx512(const float* w, const float* b, const float* x,
+                                 float* y) noexcept {
+  constexpr int kFull = Out / 64, kRest = (Out % 64) / 16;
+  for (int blk = 0; blk < kFull; ++blk)
+    matvec_rows_avx512<C, 4, Out, In, Relu>(w, b, x, y, 64 * blk);
+  if constexpr (kRest > 0) matvec_rows_avx512<C, kRest, Out, In, Relu>(w, b, x, y, 64 * kFull);
 }
 
 // Eight outputs: columns k and k + 1 are one 16-lane vector of W; the matching inputs
@@ -107,11 +139,7 @@ inline void matvec_avx512(const float* w, const float* b, const float* x, float*
   if constexpr (Out == 8) {
     matvec8_avx512<In, Relu>(w, b, x, y);
   } else {
-    // Row blocks of 64 (8 chains, 8 of the 32 registers), then the remainder.
-    constexpr int kFull = Out / 64, kRest = (Out % 64) / 16;
-    for (int blk = 0; blk < kFull; ++blk)
-      matvec_rows_avx512<4, Out, In, Relu>(w, b, x, y, 64 * blk);
-    if constexpr (kRest > 0) matvec_rows_avx512<kRest, Out, In, Relu>(w, b, x, y, 64 * kFull);
+    matvec_blocks_avx512<1, Out, In, Relu>(w, b, x, y);
   }
 }
 }  // namespace detail
@@ -157,65 +185,12 @@ inline void matvec_bias(const T* w, const T* b, const T* x, T* y) noexcept {
 // SIMD hosts with 16 or more outputs each weight column is loaded once for both inputs (two
 // independent FMA chains per load); elsewhere it is two batch-1 products. Measured with
 // AVX-512: 64x64 in 113 ns against 2 x 69, 64x28 in 50 against 2 x 31.
-#if defined(__AVX512F__)
-namespace detail {
-// Rows [r0, r0 + 16 RB) of both columns. Four accumulator sets (two columns x two interleaved
-// k phases) give 4 RB independent FMA chains; each weight vector is loaded once for both.
-template <int RB, int Out, int In, bool Relu>
-inline void matvec2_rows_avx512(const float* w, const float* b, const float* x0, const float* x1,
-                                float* y0, float* y1, int r0) noexcept {
-  __m512 a0[RB], a1[RB], c0[RB], c1[RB];
-#pragma GCC unroll 16
-  for (int i = 0; i < RB; ++i) {
-    a0[i] = _mm512_loadu_ps(b + r0 + 16 * i);
-    a1[i] = a0[i];
-    c0[i] = _mm512_setzero_ps();
-    c1[i] = _mm512_setzero_ps();
-  }
-  int k = 0;
-  for (; k + 2 <= In; k += 2) {
-    const __m512 s00 = _mm512_set1_ps(x0[k]), s10 = _mm512_set1_ps(x1[k]);
-    const __m512 s01 = _mm512_set1_ps(x0[k + 1]), s11 = _mm512_set1_ps(x1[k + 1]);
-    const float* col = w + k * Out + r0;
-#pragma GCC unroll 16
-    for (int i = 0; i < RB; ++i) {
-      const __m512 v = _mm512_loadu_ps(col + 16 * i);
-      const __m512 u = _mm512_loadu_ps(col + Out + 16 * i);
-      a0[i] = _mm512_fmadd_ps(v, s00, a0[i]);
-      a1[i] = _mm512_fmadd_ps(v, s10, a1[i]);
-      c0[i] = _mm512_fmadd_ps(u, s01, c0[i]);
-      c1[i] = _mm512_fmadd_ps(u, s11, c1[i]);
-    }
-  }
-  if (k < In) {
-    const __m512 s0 = _mm512_set1_ps(x0[k]), s1 = _mm512_set1_ps(x1[k]);
-#pragma GCC unroll 16
-    for (int i = 0; i < RB; ++i) {
-      const __m512 v = _mm512_loadu_ps(w + k * Out + r0 + 16 * i);
-      a0[i] = _mm512_fmadd_ps(v, s0, a0[i]);
-      a1[i] = _mm512_fmadd_ps(v, s1, a1[i]);
-    }
-  }
-#pragma GCC unroll 16
-  for (int i = 0; i < RB; ++i) {
-    _mm512_storeu_ps(y0 + r0 + 16 * i, relu_if(_mm512_add_ps(a0[i], c0[i]), Relu));
-    _mm512_storeu_ps(y1 + r0 + 16 * i, relu_if(_mm512_add_ps(a1[i], c1[i]), Relu));
-  }
-}
-}  // namespace detail
-#endif
-
 template <typename T, int Out, int In, bool Relu = false>
 inline void matvec2_bias(const T* w, const T* b, const T* x, T* y) noexcept {
   static_assert(!Relu || kMatvecFusesRelu<T, Out, In>, "no fused ReLU for this shape");
 #if defined(__AVX512F__)
   if constexpr (std::is_same_v<T, float> && Out % 16 == 0) {
-    // Row blocks of 64 (4 vectors: 16 chains, 16 of the 32 registers), then the remainder.
-    constexpr int kFull = Out / 64, kRest = (Out % 64) / 16;
-    for (int blk = 0; blk < kFull; ++blk)
-      detail::matvec2_rows_avx512<4, Out, In, Relu>(w, b, x, x + In, y, y + Out, 64 * blk);
-    if constexpr (kRest > 0)
-      detail::matvec2_rows_avx512<kRest, Out, In, Relu>(w, b, x, x + In, y, y + Out, 64 * kFull);
+    detail::matvec_blocks_avx512<2, Out, In, Relu>(w, b, x, y);
     return;
   }
 #endif

@@ -133,6 +133,7 @@ void check_gemm() {
         w += aik * b[k * BK + j * BJ];
       }
       if (E == Epilogue::Bias || E == Epilogue::BiasReLU) w += aux[i];
+      if (E == Epilogue::ColumnBias) w += aux[j];
       if (E == Epilogue::BiasReLU) w = w > 0.0 ? w : 0.0;
       if (E == Epilogue::ReLUMask && !(aux[i + j * M] > 0.0f)) w = 0.0;
     }
@@ -165,6 +166,8 @@ TEST(GemmAvx512, FusedEpiloguesMatchLoops) {
   check_gemm<8, 25, 64, false, Epilogue::Bias>();
   check_gemm<33, 12, 9, false, Epilogue::ReLUMask>();
   check_gemm<64, 64, 8, false, Epilogue::ReLUMask>();
+  check_gemm<20, 13, 7, true, Epilogue::ColumnBias>();
+  check_gemm<64, 8, 64, true, Epilogue::ColumnBias>();
 }
 
 // Leading dimension 256 with K >= 64: the panels are copied into the scratch first.
@@ -183,6 +186,83 @@ TEST(GemmAvx512, TransposedPanelsMatchLoops) {
   check_gemm<64, 64, 64, false, Epilogue::ReLUMask, true>();
   check_gemm<96, 25, 48, false, Epilogue::Overwrite, true>();
   check_gemm<256, 13, 256, false, Epilogue::ReLUMask, true>();
+  check_gemm<64, 8, 64, true, Epilogue::ColumnBias, true>();
+  check_gemm<128, 2, 128, true, Epilogue::ColumnBias, true>();
+}
+
+template <int M, int N>
+void check_transpose() {
+  alignas(64) static float src[M * N], dst[N * M], before[N * M];
+  ccge::Rng rng(M * 100 + N);
+  for (float& v : src) v = rng.normal();
+  for (int accumulate = 0; accumulate < 2; ++accumulate) {
+    for (int i = 0; i < N * M; ++i) before[i] = dst[i] = rng.normal();
+    ccge::nn::kernels::avx512::transpose<M, N>(src, dst, accumulate != 0);
+    for (int i = 0; i < M; ++i)
+      for (int j = 0; j < N; ++j) {
+        const float want = accumulate ? before[j + i * N] + src[i + j * M] : src[i + j * M];
+        ASSERT_EQ(dst[j + i * N], want) << M << "x" << N << " (" << i << ", " << j << ")";
+      }
+  }
+}
+
+TEST(GemmAvx512, TransposeMatchesLoops) {
+  check_transpose<1, 1>();
+  check_transpose<64, 8>();
+  check_transpose<64, 2>();
+  check_transpose<37, 20>();
+  check_transpose<256, 24>();
+  check_transpose<17, 33>();
+}
+
+// The products Mlp computes transposed (docs/benchmarks.md: narrow outputs and inputs) must
+// give the direct product's bits, not just its values: the summation order per element is the
+// same (bias or zero first, then k in order), so a learning run does not change with the path.
+template <int Out, int In, int Batch>
+void check_transposed_products_are_bit_identical() {
+  namespace k = ccge::nn::kernels::avx512;
+  alignas(64) static float w[Out * In], bias[Out], x[In * Batch], dz[Out * Batch];
+  alignas(64) static float direct[Out * In > In * Batch ? Out * In : In * Batch];
+  alignas(64) static float via[Out * In > In * Batch ? Out * In : In * Batch];
+  alignas(64) static float scratch[(Out > In ? Out : In) * (Batch > In ? Batch : In)];
+  alignas(64) static float wt[In * Out];
+  alignas(64) static float pack[k::pack_floats(Batch > In ? Batch : In)];
+  ccge::Rng rng(Out * 7 + In * 3 + Batch);
+  for (float& v : w) v = rng.normal();
+  for (float& v : bias) v = rng.normal();
+  for (float& v : x) v = rng.normal();
+  for (float& v : dz) v = rng.normal();
+  // Forward: y = W x + bias against y^T = x^T W^T + bias per column.
+  if constexpr (k::supports_transposed_a(Batch, In)) {
+    k::gemm<Out, Batch, In, Out, 1, In, Out, Epilogue::Bias>(w, x, direct, bias, pack);
+    k::gemm_transposed_a<Batch, Out, In, In, Out, 1, Batch, Epilogue::ColumnBias>(x, w, scratch,
+                                                                                  bias, pack);
+    k::transpose<Batch, Out>(scratch, via, false);
+    for (int i = 0; i < Out * Batch; ++i) ASSERT_EQ(via[i], direct[i]) << "forward " << i;
+  }
+  // Weight gradient: gw = dz x^T against gw^T = x dz^T.
+  k::gemm<Out, In, Batch, Out, In, 1, Out, Epilogue::Overwrite>(dz, x, direct, nullptr, pack);
+  k::gemm<In, Out, Batch, In, Out, 1, In, Epilogue::Overwrite>(x, dz, scratch, nullptr, pack);
+  k::transpose<In, Out>(scratch, via, false);
+  for (int i = 0; i < Out * In; ++i) ASSERT_EQ(via[i], direct[i]) << "weight gradient " << i;
+  // Input gradient: dx = W^T dz (W^T copied column-major) against dx^T = dz^T W.
+  for (int o = 0; o < Out; ++o)
+    for (int i = 0; i < In; ++i) wt[i + o * In] = w[o + i * Out];
+  k::gemm<In, Batch, Out, In, 1, Out, In, Epilogue::Overwrite>(wt, dz, direct, nullptr, pack);
+  if constexpr (k::supports_transposed_a(Batch, Out)) {
+    k::gemm_transposed_a<Batch, In, Out, Out, 1, Out, Batch, Epilogue::Overwrite>(dz, w, scratch,
+                                                                                  nullptr, pack);
+    k::transpose<Batch, In>(scratch, via, false);
+    for (int i = 0; i < In * Batch; ++i) ASSERT_EQ(via[i], direct[i]) << "input gradient " << i;
+  }
+}
+
+TEST(GemmAvx512, TransposedProductsAreBitIdentical) {
+  check_transposed_products_are_bit_identical<8, 64, 64>();
+  check_transposed_products_are_bit_identical<2, 64, 128>();
+  check_transposed_products_are_bit_identical<8, 256, 256>();
+  check_transposed_products_are_bit_identical<64, 20, 64>();  // the input gradient of 20 inputs
+  check_transposed_products_are_bit_identical<64, 24, 256>();
 }
 
 TEST(GemmAvx512, RowSumsMatchLoops) {
@@ -208,6 +288,8 @@ TEST(GemmAvx512, FusedEpiloguesMatchLoops) { GTEST_SKIP() << "built without AVX-
 TEST(GemmAvx512, PackedPanelsMatchLoops) { GTEST_SKIP() << "built without AVX-512"; }
 TEST(GemmAvx512, TransposedPanelsMatchLoops) { GTEST_SKIP() << "built without AVX-512"; }
 TEST(GemmAvx512, RowSumsMatchLoops) { GTEST_SKIP() << "built without AVX-512"; }
+TEST(GemmAvx512, TransposeMatchesLoops) { GTEST_SKIP() << "built without AVX-512"; }
+TEST(GemmAvx512, TransposedProductsAreBitIdentical) { GTEST_SKIP() << "built without AVX-512"; }
 #endif
 
 }  // namespace

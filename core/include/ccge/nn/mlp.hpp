@@ -105,6 +105,25 @@ class Mlp {
   // Batched products go through the AVX-512 kernel where it exists (float only), else Eigen.
   static constexpr bool kUseAvx512Gemm = std::is_same_v<T, float> && kernels::avx512::kAvailable;
 
+  // Products the AVX-512 GEMM computes transposed, because its 16-row vectors would be mostly
+  // empty the direct way (docs/benchmarks.md): a layer with at most 8 outputs (forward as
+  // y^T = x^T W^T, one sample per row; weight gradient as gw^T = x dz^T), and the input gradient
+  // of an input whose width is not a multiple of 16 (as dx^T = dz^T W). Each element is summed
+  // in the same order as the direct product, so the results are bit for bit the same.
+  // Batch > 2 only: the workspace has the scratch for them from batch 2 on, and batches 1 and 2
+  // take the matrix-vector kernels forward.
+  template <int L, int Batch>
+  static constexpr bool kTransposedWeightGradient = Batch > 2 &&
+                                                    width(L + 1) <= 8 && kUseAvx512Gemm;
+  template <int L, int Batch>
+  static constexpr bool kTransposedForward = kernels::avx512::supports_transposed_a(Batch,
+                                                                                    width(L)) &&
+                                             kTransposedWeightGradient<L, Batch>;
+  template <int Batch>
+  static constexpr bool kTransposedInputGradient =
+      Batch > 2 && width(0) % 16 != 0 &&
+      kUseAvx512Gemm&& kernels::avx512::supports_transposed_a(Batch, width(1));
+
   // Widest layer output (sizes the backward ping-pong buffers).
   static constexpr int kMaxOutWidth = [] {
     int m = 0;
@@ -243,7 +262,16 @@ class Mlp {
       return m;
     }();
     static constexpr int kTransposeOffset = kInputGradOffset + detail::pad16(kInputs * Batch);
-    static constexpr int kTransposeSize = kGemmScratch ? detail::pad16(kLargestWeight) : 0;
+    // The transposed products' results (Batch x outputs, or Batch x inputs) before they are
+    // turned back; the input-gradient weights' transpose (at most the largest weight matrix).
+    static constexpr int kTransposedResult = [] {
+      int m = kLargestWeight;
+      for (int l = 0; l < kLayers; ++l)
+        if (width(l + 1) <= 8 && Batch * width(l + 1) > m) m = Batch * width(l + 1);
+      if (Batch * width(0) > m) m = Batch * width(0);
+      return m;
+    }();
+    static constexpr int kTransposeSize = kGemmScratch ? detail::pad16(kTransposedResult) : 0;
     static constexpr int kPackOffset = kTransposeOffset + kTransposeSize;
     static constexpr int kPackSize =
         kGemmScratch ? detail::pad16(kernels::avx512::pack_floats(kWidest)) : 0;
@@ -390,11 +418,20 @@ class Mlp {
   void forward_layer(Workspace<Batch>& ws) const noexcept {
     // The AVX-512 kernels (batched product, and the matrix-vector ones for most shapes) apply
     // a ReLU on their store; every other path activates after.
-    constexpr bool kFusedRelu =
-        (kActivation<L> == Activation::ReLU) &&
-        (Batch > 2 ? kUseAvx512Gemm : kernels::kMatvecFusesRelu<T, kOut<L>, kIn<L>>);
+    constexpr bool kFusedRelu = (kActivation<L> == Activation::ReLU) &&
+                                (Batch > 2 ? kUseAvx512Gemm && !kTransposedForward<L, Batch>
+                                           : kernels::kMatvecFusesRelu<T, kOut<L>, kIn<L>>);
     auto y = ws.template activation<L>();
-    if constexpr (Batch == 1) {
+    if constexpr (kTransposedForward<L, Batch>) {
+      // y^T(Batch x Out) = x^T W^T + bias per column: x^T is x read row-major (transposed in
+      // registers while packing), W^T(k, o) = W(o, k) = w[o + k * Out].
+      using kernels::avx512::Epilogue;
+      T* yt = ws.transpose_scratch();
+      kernels::avx512::gemm_transposed_a<Batch, kOut<L>, kIn<L>, kIn<L>, kOut<L>, 1, Batch,
+                                         Epilogue::ColumnBias>(
+          layer_input<L>(ws).data(), weight<L>().data(), yt, bias<L>().data(), ws.pack_scratch());
+      kernels::avx512::transpose<Batch, kOut<L>>(yt, y.data(), false);
+    } else if constexpr (Batch == 1) {
       kernels::matvec_bias<T, kOut<L>, kIn<L>, kFusedRelu>(weight<L>().data(), bias<L>().data(),
                                                            layer_input<L>(ws).data(), y.data());
     } else if constexpr (Batch == 2) {
@@ -434,7 +471,14 @@ class Mlp {
       if constexpr (kUseAvx512Gemm) {
         // gw(Out x In) = dz(Out x Batch) * x^T: B(k = sample, j = input) = x[j + k * In].
         using kernels::avx512::Epilogue;
-        if (options.accumulate) {
+        if constexpr (kTransposedWeightGradient<L, Batch>) {
+          // gw^T(In x Out) = x(In x Batch) dz^T: B(k = sample, j = output) = dz[j + k * Out].
+          T* gwt = ws.transpose_scratch();
+          kernels::avx512::gemm<kIn<L>, kOut<L>, Batch, kIn<L>, kOut<L>, 1, kIn<L>,
+                                Epilogue::Overwrite>(x.data(), dz.data(), gwt, nullptr,
+                                                     ws.pack_scratch());
+          kernels::avx512::transpose<kIn<L>, kOut<L>>(gwt, gw.data(), options.accumulate);
+        } else if (options.accumulate) {
           kernels::avx512::gemm<kOut<L>, kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>,
                                 Epilogue::Accumulate>(dz.data(), x.data(), gw.data(), nullptr,
                                                       ws.pack_scratch());
@@ -458,7 +502,20 @@ class Mlp {
       input_gradient_product<L>(ws, dz, ws.template delta<L - 1>().data());
       backward_layer<Batch, L - 1, kFusesDerivative<L, Batch>>(ws, grad, options);
     } else {
-      if (options.input_gradient) input_gradient_product<0>(ws, dz, ws.input_gradient_mut().data());
+      if (options.input_gradient) {
+        if constexpr (kTransposedInputGradient<Batch>) {
+          // dx^T(Batch x In) = dz^T W: dz^T is dz read row-major, B(k = output, j = input) =
+          // W(k, j) = w[k + j * Out].
+          using kernels::avx512::Epilogue;
+          T* dxt = ws.transpose_scratch();
+          kernels::avx512::gemm_transposed_a<Batch, kIn<0>, kOut<0>, kOut<0>, 1, kOut<0>, Batch,
+                                             Epilogue::Overwrite>(dz.data(), weight<0>().data(),
+                                                                  dxt, nullptr, ws.pack_scratch());
+          kernels::avx512::transpose<Batch, kIn<0>>(dxt, ws.input_gradient_mut().data(), false);
+        } else {
+          input_gradient_product<0>(ws, dz, ws.input_gradient_mut().data());
+        }
+      }
     }
   }
 

@@ -14,6 +14,8 @@
 //   Overwrite   C = A B
 //   Accumulate  C += A B
 //   Bias        C = A B + bias (bias: M values, one per row, in `aux`)
+//   ColumnBias  C = A B + bias (bias: N values, one per column, in `aux`: the forward product
+//               computed transposed, C = (W X)^T with one sample per row)
 //   BiasReLU    C = max(A B + bias, 0)
 //   ReLUMask    C = A B where aux(i, j) > 0, else 0 (aux: M x N with leading dimension LDC;
 //               the ReLU derivative of the layer whose output aux is)
@@ -28,7 +30,7 @@
 
 namespace ccge::nn::kernels::avx512 {
 
-enum class Epilogue : std::uint8_t { Overwrite, Accumulate, Bias, BiasReLU, ReLUMask };
+enum class Epilogue : std::uint8_t { Overwrite, Accumulate, Bias, BiasReLU, ReLUMask, ColumnBias };
 
 // Whether gemm<..., LDA, ...> with this K copies A's panels, i.e. needs `pack`.
 constexpr bool packs_a(int lda, int k) noexcept { return lda % 256 == 0 && k >= 64; }
@@ -64,6 +66,12 @@ inline void gemm_block(const float* a, const float* b, float* c, const float* au
     for (int j = 0; j < NR; ++j) {
       c0[j] = bias0;
       c1[j] = bias1;
+    }
+  } else if constexpr (E == Epilogue::ColumnBias) {
+#pragma GCC unroll 12
+    for (int j = 0; j < NR; ++j) {
+      c0[j] = _mm512_set1_ps(aux[j]);
+      c1[j] = c0[j];
     }
   } else {
 #pragma GCC unroll 12
@@ -114,7 +122,7 @@ template <int V, int N, int K, int LDA, int BK, int BJ, int LDC, Epilogue E>
 inline void gemm_panel(const float* a, const float* b, float* c, const float* aux, __mmask16 m0,
                        __mmask16 m1) noexcept {
   constexpr int kNr = 12;
-  constexpr int kAuxStep = E == Epilogue::ReLUMask ? LDC : 0;
+  constexpr int kAuxStep = E == Epilogue::ReLUMask ? LDC : (E == Epilogue::ColumnBias ? 1 : 0);
   int j0 = 0;
   for (; j0 + kNr <= N; j0 += kNr)
     gemm_block<V, kNr, K, LDA, BK, BJ, LDC, E>(a, b + j0 * BJ, c + j0 * LDC, aux + j0 * kAuxStep,
@@ -188,11 +196,13 @@ template <int M, int N, int K, int LDA, int BK, int BJ, int LDC, Epilogue E>
 inline void gemm_transposed_a(const float* a, const float* b, float* c, const float* aux,
                               float* pack) noexcept {
   static_assert(supports_transposed_a(M, K), "whole 32-row panels and 16-wide blocks of K only");
-  static_assert(E != Epilogue::Bias && E != Epilogue::BiasReLU, "no bias on an input gradient");
+  static_assert(E != Epilogue::Bias && E != Epilogue::BiasReLU,
+                "a row bias needs row-major A's rows as C's rows: use ColumnBias on C = (A B)");
+  constexpr int kAuxRowStep = E == Epilogue::ReLUMask ? 1 : 0;
   for (int i0 = 0; i0 < M; i0 += 32) {
     detail::pack_transposed_panel<K, LDA>(a + i0 * LDA, pack);
     detail::gemm_panel<2, N, K, 32, BK, BJ, LDC, E>(
-        pack, b, c + i0, aux == nullptr ? nullptr : aux + i0, 0xFFFF, 0xFFFF);
+        pack, b, c + i0, aux == nullptr ? nullptr : aux + i0 * kAuxRowStep, 0xFFFF, 0xFFFF);
   }
 }
 
@@ -202,7 +212,8 @@ template <int M, int N, int K, int LDA, int BK, int BJ, int LDC, Epilogue E>
 inline void gemm(const float* a, const float* b, float* c, const float* aux = nullptr,
                  float* pack = nullptr) noexcept {
   constexpr bool kPack = packs_a(LDA, K);
-  constexpr int kAuxRowStep = E == Epilogue::Overwrite || E == Epilogue::Accumulate ? 0 : 1;
+  constexpr int kAuxRowStep =
+      E == Epilogue::Overwrite || E == Epilogue::Accumulate || E == Epilogue::ColumnBias ? 0 : 1;
   for (int i0 = 0; i0 < M; i0 += 32) {
     const int rows = M - i0 < 32 ? M - i0 : 32;
     const __mmask16 m0 = detail::lane_mask(rows);
@@ -244,6 +255,36 @@ inline void row_sums(const float* x, float* out, bool accumulate) noexcept {
   }
 }
 
+// dst (N x M, leading dimension N) = src^T, or += with `accumulate`, for column-major src
+// (M x N, leading dimension M): the products computed transposed (a narrow output as
+// C = (W X)^T, or the input gradient of a narrow input) are turned back into the layout of the
+// rest of the network. 16 x 16 blocks through registers, masked at the edges.
+template <int M, int N>
+inline void transpose(const float* src, float* dst, bool accumulate) noexcept {
+  for (int i0 = 0; i0 < M; i0 += 16) {
+    const __mmask16 rows = detail::lane_mask(M - i0);
+    for (int j0 = 0; j0 < N; j0 += 16) {
+      const int cols = N - j0 < 16 ? N - j0 : 16;
+      const __mmask16 col_mask = detail::lane_mask(cols);
+      __m512 r[16];
+#pragma GCC unroll 16
+      for (int j = 0; j < 16; ++j)
+        r[j] =
+            j < cols ? _mm512_maskz_loadu_ps(rows, src + i0 + (j0 + j) * M) : _mm512_setzero_ps();
+      detail::transpose16x16(r);
+      const int rows_left = M - i0 < 16 ? M - i0 : 16;
+#pragma GCC unroll 16
+      for (int i = 0; i < 16; ++i) {
+        if (i >= rows_left) break;
+        float* out = dst + j0 + (i0 + i) * N;
+        __m512 v = r[i];
+        if (accumulate) v = _mm512_add_ps(v, _mm512_maskz_loadu_ps(col_mask, out));
+        _mm512_mask_storeu_ps(out, col_mask, v);
+      }
+    }
+  }
+}
+
 }  // namespace ccge::nn::kernels::avx512
 
 #else
@@ -263,6 +304,10 @@ inline void gemm_transposed_a(const float*, const float*, float*, const float*, 
 }
 template <int M, int N>
 inline void row_sums(const float*, float*, bool) noexcept {
+  static_assert(M < 0, "no AVX-512 on this target: check kernels::avx512::kAvailable first");
+}
+template <int M, int N>
+inline void transpose(const float*, float*, bool) noexcept {
   static_assert(M < 0, "no AVX-512 on this target: check kernels::avx512::kAvailable first");
 }
 }  // namespace ccge::nn::kernels::avx512

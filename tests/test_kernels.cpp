@@ -4,6 +4,7 @@
 // its tests are skipped and the Eigen path runs instead (covered by the MLP tests).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "ccge/nn/kernels/gemm_avx512.hpp"
@@ -221,12 +222,11 @@ TEST(GemmAvx512, TransposeMatchesLoops) {
 template <int Out, int In, int Batch>
 void check_transposed_products_are_bit_identical() {
   namespace k = ccge::nn::kernels::avx512;
+  // Every result is one of Out x Batch, Out x In or In x Batch; every pack is 32 x one of them.
+  constexpr int kLargest = std::max({Out * Batch, Out * In, In * Batch});
   alignas(64) static float w[Out * In], bias[Out], x[In * Batch], dz[Out * Batch];
-  alignas(64) static float direct[Out * In > In * Batch ? Out * In : In * Batch];
-  alignas(64) static float via[Out * In > In * Batch ? Out * In : In * Batch];
-  alignas(64) static float scratch[(Out > In ? Out : In) * (Batch > In ? Batch : In)];
-  alignas(64) static float wt[In * Out];
-  alignas(64) static float pack[k::pack_floats(Batch > In ? Batch : In)];
+  alignas(64) static float direct[kLargest], via[kLargest], scratch[kLargest], wt[In * Out];
+  alignas(64) static float pack[k::pack_floats(std::max({Out, In, Batch}))];
   ccge::Rng rng(Out * 7 + In * 3 + Batch);
   for (float& v : w) v = rng.normal();
   for (float& v : bias) v = rng.normal();

@@ -268,7 +268,7 @@ class Mlp {
       int m = kLargestWeight;
       for (int l = 0; l < kLayers; ++l)
         if (width(l + 1) <= 8 && Batch * width(l + 1) > m) m = Batch * width(l + 1);
-      if (Batch * width(0) > m) m = Batch * width(0);
+      if (kTransposedInputGradient<Batch> && Batch * width(0) > m) m = Batch * width(0);
       return m;
     }();
     static constexpr int kTransposeSize = kGemmScratch ? detail::pad16(kTransposedResult) : 0;

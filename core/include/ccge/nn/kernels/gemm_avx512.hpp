@@ -197,7 +197,7 @@ inline void gemm_transposed_a(const float* a, const float* b, float* c, const fl
                               float* pack) noexcept {
   static_assert(supports_transposed_a(M, K), "whole 32-row panels and 16-wide blocks of K only");
   static_assert(E != Epilogue::Bias && E != Epilogue::BiasReLU,
-                "a row bias needs row-major A's rows as C's rows: use ColumnBias on C = (A B)");
+                "no bias per row of C here (the transposed forward takes ColumnBias)");
   constexpr int kAuxRowStep = E == Epilogue::ReLUMask ? 1 : 0;
   for (int i0 = 0; i0 < M; i0 += 32) {
     detail::pack_transposed_panel<K, LDA>(a + i0 * LDA, pack);

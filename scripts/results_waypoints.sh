@@ -6,7 +6,8 @@
 # Defaults: results/waypoints, 500000 steps, 5 seeds (about 15 x 2-4 minutes on 2 cores at the
 # default 64x64 networks and batch 64).
 # Environment: RUNS, the configurations to run (default "ccge-explicit ccge-implicit sac");
-# TRAIN_FLAGS, more `ccge train` flags for every run, e.g. "--hidden 128 --batch 128".
+# TRAIN_FLAGS, more `ccge train` flags for every run, e.g. "--hidden 128 --batch 128"; PARALLEL,
+# the runs at a time (default 2, one per core).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-results/waypoints}
@@ -33,7 +34,7 @@ for seed in $(seq 1 "$seeds"); do
     jobs+=("$flags $train_flags --seed $seed --out $out/$run-$seed")
   done
 done
-printf '%s\n' "${jobs[@]}" | xargs -P 2 -I{} sh -c \
+printf '%s\n' "${jobs[@]}" | xargs -P "${PARALLEL:-2}" -I{} sh -c \
   "$ccge train --task waypoints --steps $steps --eval-every 10000 --eval-episodes 10 \
      --checkpoint-every 0 --no-replay-in-checkpoint {} > /dev/null 2>&1 || echo 'failed: {}'"
 /usr/bin/python3 scripts/plot_learning.py "$out/waypoints.png" "$out"/*/

@@ -136,6 +136,34 @@ TEST(Polyak, AveragesAndCopies) {
   EXPECT_EQ(0, std::memcmp(target.data(), before.data(), sizeof(float) * Net::kParams));
 }
 
+// all_finite tests exponent bits; check it against std::isfinite on every special value, at
+// the first, a middle and the last position (the loop vectorises: edges and tails matter).
+template <typename T>
+void expect_all_finite_matches_isfinite() {
+  using L = std::numeric_limits<T>;
+  constexpr int kN = 37;  // not a multiple of any vector width
+  const T specials[] = {L::quiet_NaN(),   -L::quiet_NaN(), L::signaling_NaN(),
+                        L::infinity(),    -L::infinity(),  L::max(),
+                        -L::max(),        L::min(),        L::denorm_min(),
+                        -L::denorm_min(), T(-0.0),         T(1)};
+  for (int pos : {0, kN / 2, kN - 1}) {
+    for (T special : specials) {
+      alignas(64) T x[kN];
+      for (int i = 0; i < kN; ++i) x[i] = T(0.5) * T(i) - T(3);
+      x[pos] = special;
+      const bool expected = std::isfinite(special);
+      EXPECT_EQ(ccge::optim::all_finite<kN>(x), expected) << special << " at " << pos;
+      EXPECT_EQ(ccge::optim::all_finite(x, kN), expected) << special << " at " << pos;
+      EXPECT_TRUE(ccge::optim::all_finite(x, pos)) << "the elements before " << pos;
+    }
+  }
+}
+
+TEST(AllFinite, MatchesIsFiniteOnEverySpecialValue) {
+  expect_all_finite_matches_isfinite<float>();
+  expect_all_finite_matches_isfinite<double>();
+}
+
 // End to end: a small MLP fits a smooth function with AdamW (the loss must fall 20-fold).
 TEST(Training, MlpFitsSineWithAdamW) {
   using Net = ccge::nn::Mlp<float, 1, 32, 32, 1, ccge::nn::Tanh>;

@@ -9,6 +9,7 @@
 // - EIGEN_STACK_ALLOCATION_LIMIT 0: fixed-size objects may exceed 128 KB (a 256x256 float
 //   matrix is 256 KB). Such objects live in caller-owned storage (static or an arena),
 //   never on the stack; see docs/architecture.md.
+// - -ffast-math and -ffinite-math-only are refused at compile time (below).
 #pragma once
 
 #if defined(EIGEN_WORLD_VERSION) && !defined(CCGE_EIGEN_CONFIGURED)
@@ -16,6 +17,14 @@
     "ccge: include ccge headers before any Eigen header, so that eigen_assert traps and EIGEN_NO_MALLOC holds in Release builds"
 #endif
 #define CCGE_EIGEN_CONFIGURED 1
+
+// Non-finite observations, rewards, losses and gradients are detected and contained (counted,
+// never written into weights). -ffinite-math-only (part of -ffast-math) lets the compiler
+// assume they never occur and fold those checks away, so it is refused.
+#if defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__
+#error \
+    "ccge: do not build with -ffast-math or -ffinite-math-only: the checks for NaN and infinity would be compiled away"
+#endif
 
 #ifndef CCGE_TRAP
 // A trap ends the program at once: SIGILL on the host, a HardFault on Cortex-M (the

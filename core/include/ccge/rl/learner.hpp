@@ -251,7 +251,7 @@ class Learner {
   // A non-finite observation is counted and answered with the oracle's action (or zeros).
   Decision<T, ActSize> act(const T* observation, const T* oracle_action) noexcept {
     Decision<T, ActSize> d;
-    if (!finite(observation, ObsSize) || config_error_ != nullptr) {
+    if (!optim::all_finite<ObsSize>(observation) || config_error_ != nullptr) {
       if (config_error_ == nullptr) ++stats_.rejected_observations;
       fallback(oracle_action, d);
       return d;
@@ -267,7 +267,7 @@ class Learner {
     for (int i = 0; i < ActSize; ++i) d.policy_action[i] = d.action[i] = act_head_.action(i, 0);
 
     if (uses_guidance(config_.oracle) && oracle_action != nullptr &&
-        finite(oracle_action, ActSize)) {
+        optim::all_finite<ActSize>(oracle_action)) {
       const GuidanceDecision<T> g = decide_one(observation, d.policy_action.data(), oracle_action);
       d.k = g.k;
       d.improvement = g.improvement;
@@ -283,7 +283,7 @@ class Learner {
   // Evaluation: the deterministic policy tanh(mean), never the oracle.
   Action act_deterministic(const T* observation) noexcept {
     Action a{};
-    if (!finite(observation, ObsSize)) {
+    if (!optim::all_finite<ObsSize>(observation)) {
       ++stats_.rejected_observations;
       return a;
     }
@@ -724,16 +724,11 @@ class Learner {
   }
 
   void fallback(const T* oracle_action, Decision<T, ActSize>& d) const noexcept {
-    const bool usable = oracle_action != nullptr && finite(oracle_action, ActSize);
+    const bool usable = oracle_action != nullptr && optim::all_finite<ActSize>(oracle_action);
     for (int i = 0; i < ActSize; ++i) d.action[i] = usable ? oracle_action[i] : T(0);
     d.followed_oracle = usable;
   }
 
-  static bool finite(const T* x, int n) noexcept {
-    for (int i = 0; i < n; ++i)
-      if (!std::isfinite(x[i])) return false;
-    return true;
-  }
   static T softplus(T x) noexcept {
     return (x > T(0) ? x : T(0)) + std::log1p(std::exp(-std::fabs(x)));
   }

@@ -15,6 +15,7 @@
 
 #include "ccge/bytes.hpp"
 #include "ccge/eigen.hpp"
+#include "ccge/optim/vector_ops.hpp"
 #include "ccge/rng.hpp"
 
 namespace ccge::rl {
@@ -164,9 +165,7 @@ class ReplayBuffer {
 
   template <std::size_t N>
   static bool finite(const std::array<T, N>& v) noexcept {
-    for (T x : v)
-      if (!std::isfinite(x)) return false;
-    return true;
+    return optim::all_finite<static_cast<int>(N)>(v.data());
   }
 
   Entry entries_[Capacity] = {};

@@ -2,11 +2,15 @@
 """Markdown table of evaluation results across seeds, from `ccge train` run directories.
 
   summarize_results.py RUN_DIR [RUN_DIR...] [--metric mean_targets] [--steps 100000,200000]
+                       [--baseline sac]
 
 Runs are grouped by their directory name without the trailing -<seed> (ccge-explicit-3 ->
 ccge-explicit). For each group and step: the mean over seeds, the interquartile mean (the
 paper's statistic; with 5 seeds the middle 3 after dropping the lowest and highest... computed
 as the mean of the values between the 25th and 75th percentiles, inclusive), min and max.
+Then per group: the peak of the mean curve, its mean over the last 100k steps, and at how many
+evaluation steps the mean is above the baseline group's of the same sweep (ties counted apart).
+Runs from several sweep directories are named <sweep>/<group>.
 """
 import argparse
 import csv
@@ -28,12 +32,17 @@ def main():
     ap.add_argument("runs", nargs="+")
     ap.add_argument("--metric", default="mean_targets")
     ap.add_argument("--steps", default="100000,200000,300000,400000,500000")
+    ap.add_argument("--baseline", default="sac",
+                    help="group the others are compared with at every evaluation (default sac)")
     args = ap.parse_args()
     steps = [int(s) for s in args.steps.split(",")]
     groups = defaultdict(dict)
+    parents = {os.path.dirname(os.path.normpath(run)) for run in args.runs}
     for run in args.runs:
         name = os.path.basename(os.path.normpath(run))
         group = re.sub(r"-\d+$", "", name)
+        if len(parents) > 1:  # runs of several sweeps: keep them apart
+            group = os.path.basename(os.path.dirname(os.path.normpath(run))) + "/" + group
         path = os.path.join(run, "eval.csv")
         if not os.path.exists(path):
             continue
@@ -51,6 +60,34 @@ def main():
                 continue
             cells.append(f"{sum(vals) / len(vals):.2f} (IQM {iqm(vals):.2f}, {min(vals):.1f}-{max(vals):.1f})")
         print(f"| {group} | {len(runs)} | " + " | ".join(cells) + " |")
+
+    # Per group: the mean over seeds at every evaluation step that all its seeds reached.
+    def mean_curve(runs):
+        common = set.intersection(*(set(r) for r in runs.values()))
+        return {s: sum(r[s] for r in runs.values()) / len(runs) for s in sorted(common)}
+
+    def sweep(group):  # the sweep directory in a group's name, if any
+        return group.rsplit("/", 1)[0] if "/" in group else ""
+
+    curves = {g: mean_curve(r) for g, r in groups.items()}
+    print()
+    for group, curve in sorted(curves.items()):
+        if not curve:
+            continue
+        last = max(curve)
+        peak = max(curve, key=lambda s: (curve[s], -s))
+        tail = [v for s, v in curve.items() if s > last - 100000]
+        line = (f"{group}: peak mean {curve[peak]:.2f} at {peak // 1000}k, "
+                f"mean over the last 100k steps {sum(tail) / len(tail):.2f}")
+        base = next((c for g, c in curves.items()
+                     if g.split("/")[-1] == args.baseline and sweep(g) == sweep(group)), None)
+        if base is not None and base is not curve:
+            shared = [s for s in curve if s in base]
+            above = sum(curve[s] > base[s] for s in shared)
+            ties = sum(curve[s] == base[s] for s in shared)
+            line += (f"; above {args.baseline} at {above} of {len(shared)} evaluations"
+                     f" ({ties} equal)")
+        print(line)
 
 
 if __name__ == "__main__":

@@ -92,4 +92,7 @@ if(CCGE_SYSTEM_PYTHON)
             ${_train_dir}/learning.png ${_train_dir}/waypoints --oracle-level 3.0)
   set_tests_properties(ccge_plot_learning PROPERTIES FIXTURES_REQUIRED ccge_train_runs
     PASS_REGULAR_EXPRESSION "wrote .*learning.png")
+  # The results table and comparisons of docs/results.md, on hand-made runs.
+  add_test(NAME summarize_results
+    COMMAND ${CCGE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/test_summarize_results.py)
 endif()

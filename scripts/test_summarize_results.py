@@ -1,0 +1,52 @@
+#!/usr/bin/python3
+"""Checks summarize_results.py on hand-made run directories (ctest: summarize_results)."""
+import os
+import subprocess
+import sys
+import tempfile
+
+SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "summarize_results.py")
+
+
+def write_run(root, name, targets):
+    os.makedirs(os.path.join(root, name))
+    with open(os.path.join(root, name, "eval.csv"), "w") as f:
+        f.write("step,mean_targets,guidance_ratio\n")
+        for i, t in enumerate(targets):
+            f.write(f"{(i + 1) * 50000},{t},0.1\n")
+
+
+def run(*dirs):
+    return subprocess.run([sys.executable, SCRIPT, *dirs, "--steps", "100000,200000"],
+                          check=True, capture_output=True, text=True).stdout
+
+
+def main():
+    with tempfile.TemporaryDirectory() as tmp:
+        a, b = os.path.join(tmp, "sweep-a"), os.path.join(tmp, "sweep-b")
+        # Worked by hand: ccge means over 2 seeds 0.5, 1.0, 2.0, 3.0 at 50k..200k; sac 0.5, 0,
+        # 0, 1.0: ccge above at 100k and 150k and 200k (3 of 4), equal at 50k.
+        write_run(a, "ccge-1", [0.0, 1.0, 2.0, 2.0])
+        write_run(a, "ccge-2", [1.0, 1.0, 2.0, 4.0])
+        write_run(a, "sac-1", [0.5, 0.0, 0.0, 1.0])
+        write_run(b, "ccge-1", [4.0, 4.0, 4.0, 4.0])
+        one = run(os.path.join(a, "ccge-1"), os.path.join(a, "ccge-2"), os.path.join(a, "sac-1"))
+        expected = [
+            "| ccge | 2 | 1.00 (IQM 1.00, 1.0-1.0) | 3.00 (IQM 3.00, 2.0-4.0) |",
+            "ccge: peak mean 3.00 at 200k, mean over the last 100k steps 2.50; "
+            "above sac at 3 of 4 evaluations (1 equal)",
+            "sac: peak mean 1.00 at 200k, mean over the last 100k steps 0.50",
+        ]
+        for line in expected:
+            assert line in one, f"missing {line!r} in:\n{one}"
+        # Two sweeps: groups are kept apart, and sweep-b has no sac to compare with.
+        two = run(os.path.join(a, "ccge-1"), os.path.join(a, "sac-1"), os.path.join(b, "ccge-1"))
+        for line in ["sweep-a/ccge: peak mean 2.00 at 150k", "above sac at 3 of 4 evaluations",
+                     "sweep-b/ccge: peak mean 4.00 at 50k, mean over the last 100k steps 4.00\n"]:
+            assert line in two, f"missing {line!r} in:\n{two}"
+        assert "sweep-b/ccge: peak mean 4.00 at 50k, mean over the last 100k steps 4.00;" not in two
+    print("summarize_results: ok")
+
+
+if __name__ == "__main__":
+    main()

@@ -202,7 +202,16 @@ void BM_NoiseDraws(benchmark::State& state) {
 }
 
 // Single passes of the learner's networks, and one AMSGrad-AdamW step on a critic.
-enum class Pass { CriticForward, CriticBackward, CriticInputGradient, ActorForward, ActorBackward };
+// CriticInputGradient: every input's gradient; CriticActionGradient: the last kAct inputs'
+// only (backward_input_tail, what the actor step does), against it in the same run.
+enum class Pass {
+  CriticForward,
+  CriticBackward,
+  CriticInputGradient,
+  CriticActionGradient,
+  ActorForward,
+  ActorBackward
+};
 
 template <int Hidden, int Batch, Pass P>
 void BM_NetworkPass(benchmark::State& state) {
@@ -226,6 +235,8 @@ void BM_NetworkPass(benchmark::State& state) {
       s->net.forward(s->ws);
     } else if constexpr (P == Pass::CriticInputGradient) {
       s->net.backward(s->ws, s->d_out, nullptr, {.input_gradient = true});
+    } else if constexpr (P == Pass::CriticActionGradient) {
+      s->net.template backward_input_tail<kAct>(s->ws, s->d_out);
     } else {
       s->net.backward(s->ws, s->d_out, &s->grad);
     }
@@ -233,11 +244,15 @@ void BM_NetworkPass(benchmark::State& state) {
   }
   const double fwd =
       kCritic ? critic_forward_flop(Hidden, Batch) : actor_forward_flop(Hidden, Batch);
-  // Counted as done: the input gradient alone is one forward's worth; the parameter backward
-  // is dW of every layer (one forward) plus dX of every layer but the first.
+  // Counted as done: the input gradient alone is one forward's worth (the action gradient:
+  // with the first layer's kAct rows only); the parameter backward is dW of every layer (one
+  // forward) plus dX of every layer but the first.
   const double first_layer = 2.0 * Batch * Net::kInputs * Hidden;
   const bool params = P == Pass::CriticBackward || P == Pass::ActorBackward;
-  set_flop_counters(state, params ? 2.0 * fwd - first_layer : fwd);
+  const double action_rows = 2.0 * Batch * kAct * Hidden;
+  set_flop_counters(
+      state, params ? 2.0 * fwd - first_layer
+                    : (P == Pass::CriticActionGradient ? fwd - first_layer + action_rows : fwd));
 }
 
 template <int Hidden>
@@ -276,6 +291,8 @@ void BM_CriticAdamW(benchmark::State& state) {
       ->Name("LearnerPart/H" #H "/Batch" #B "/CriticBackwardParams");              \
   BENCHMARK(BM_NetworkPass<H, B, Pass::CriticInputGradient>)                       \
       ->Name("LearnerPart/H" #H "/Batch" #B "/CriticBackwardInput");               \
+  BENCHMARK(BM_NetworkPass<H, B, Pass::CriticActionGradient>)                      \
+      ->Name("LearnerPart/H" #H "/Batch" #B "/CriticBackwardAction");              \
   BENCHMARK(BM_NetworkPass<H, B, Pass::ActorForward>)                              \
       ->Name("LearnerPart/H" #H "/Batch" #B "/ActorForward");                      \
   BENCHMARK(BM_NetworkPass<H, B, Pass::ActorBackward>)                             \

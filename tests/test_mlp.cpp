@@ -182,6 +182,34 @@ void check_batched_float_against_double(std::uint64_t seed) {
                   1e-4 * (1 + std::abs(wd.input_gradient().data()[i])))
           << "input gradient " << i;
   }
+  // The last 4 inputs' gradient alone (the critics' action rows in the actor step): the same
+  // values as the full input gradient's bottom rows, and the same bits where the AVX-512 GEMM
+  // computes both (same kernel, same summation order per element).
+  constexpr int kTail = 4;
+  // (Copies: the tail is written over the full input gradient's storage.)
+  const Eigen::Matrix<float, kTail, Batch> full_tail =
+      wf.input_gradient().template bottomRows<kTail>();
+  const Eigen::Matrix<double, kTail, Batch> full_tail_double =
+      wd.input_gradient().template bottomRows<kTail>();
+  f.template backward_input_tail<kTail>(wf, df);
+  d.template backward_input_tail<kTail>(wd, dd);
+  constexpr bool kSameKernel =
+      ccge::nn::kernels::avx512::kAvailable && Batch > 2 &&
+      ccge::nn::kernels::avx512::supports_transposed_a(Batch, FloatNet::template kOut<0>);
+  for (int j = 0; j < Batch; ++j)
+    for (int r = 0; r < kTail; ++r) {
+      const float tail = wf.template input_gradient_tail<kTail>()(r, j);
+      ASSERT_NEAR(tail, wd.template input_gradient_tail<kTail>()(r, j),
+                  1e-4 * (1 + std::abs(wd.template input_gradient_tail<kTail>()(r, j))))
+          << "tail input gradient " << r << ", sample " << j;
+      ASSERT_NEAR(wd.template input_gradient_tail<kTail>()(r, j), full_tail_double(r, j), 1e-12)
+          << "double tail against the full input gradient " << r << ", sample " << j;
+      if constexpr (kSameKernel) {
+        ASSERT_EQ(tail, full_tail(r, j)) << "tail bits " << r << ", sample " << j;
+      } else {
+        ASSERT_NEAR(tail, full_tail(r, j), 1e-5 * (1 + std::abs(full_tail(r, j))));
+      }
+    }
 }
 
 }  // namespace

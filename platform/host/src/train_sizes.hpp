@@ -19,7 +19,8 @@ struct SizeList {};
 
 // The first pair is the default.
 using SupportedSizes =
-    SizeList<NetSizes<64, 64>, NetSizes<128, 128>, NetSizes<128, 256>, NetSizes<256, 256>>;
+    SizeList<NetSizes<64, 64>, NetSizes<128, 128>, NetSizes<128, 256>, NetSizes<128, 512>,
+             NetSizes<256, 256>>;
 inline constexpr int kDefaultHidden = 64;
 inline constexpr int kDefaultBatch = 64;
 
@@ -39,7 +40,7 @@ inline bool sizes_supported(int hidden, int batch) {
   return with_sizes(hidden, batch, [](auto) {});
 }
 
-// "64/64, 128/128, 128/256, 256/256" (hidden/batch).
+// "64/64, 128/128, 128/256, 128/512, 256/256" (hidden/batch).
 inline std::string supported_sizes_text() {
   std::string s;
   []<typename... P>(SizeList<P...>, std::string& out) {

@@ -119,10 +119,14 @@ class Mlp {
   static constexpr bool kTransposedForward = kernels::avx512::supports_transposed_a(Batch,
                                                                                     width(L)) &&
                                              kTransposedWeightGradient<L, Batch>;
+  // Whether the AVX-512 GEMM can compute the first layer's input gradient transposed at all;
+  // the workspace then reserves the scratch for its result.
+  template <int Batch>
+  static constexpr bool kCanTransposeInputGradient =
+      kernels::avx512::supports_transposed_a(Batch, width(1)) && Batch > 2 && kUseAvx512Gemm;
   template <int Batch>
   static constexpr bool kTransposedInputGradient =
-      Batch > 2 && width(0) % 16 != 0 &&
-      kUseAvx512Gemm&& kernels::avx512::supports_transposed_a(Batch, width(1));
+      width(0) % 16 != 0 && kCanTransposeInputGradient<Batch>;
 
   // Widest layer output (sizes the backward ping-pong buffers).
   static constexpr int kMaxOutWidth = [] {
@@ -235,6 +239,15 @@ class Mlp {
     Eigen::Map<const InputBatch<Batch>, Eigen::AlignedMax> input_gradient() const noexcept {
       return Eigen::Map<const InputBatch<Batch>, Eigen::AlignedMax>(storage_ + kInputGradOffset);
     }
+    // dLoss/d(the last Rows inputs), Rows x Batch, filled by backward_input_tail<Rows>() (in
+    // the same storage as input_gradient(), which it overwrites).
+    template <int Rows>
+    Eigen::Map<const BatchMatrix<Rows, Batch>, Eigen::AlignedMax> input_gradient_tail()
+        const noexcept {
+      static_assert(Rows >= 1 && Rows <= kInputs, "the tail is 1 to kInputs rows");
+      return Eigen::Map<const BatchMatrix<Rows, Batch>, Eigen::AlignedMax>(storage_ +
+                                                                           kInputGradOffset);
+    }
 
    private:
     friend class Mlp;
@@ -268,7 +281,7 @@ class Mlp {
       int m = kLargestWeight;
       for (int l = 0; l < kLayers; ++l)
         if (width(l + 1) <= 8 && Batch * width(l + 1) > m) m = Batch * width(l + 1);
-      if (kTransposedInputGradient<Batch> && Batch * width(0) > m) m = Batch * width(0);
+      if (kCanTransposeInputGradient<Batch> && Batch * width(0) > m) m = Batch * width(0);
       return m;
     }();
     static constexpr int kTransposeSize = kGemmScratch ? detail::pad16(kTransposedResult) : 0;
@@ -355,7 +368,21 @@ class Mlp {
   void backward(Workspace<Batch>& ws, const Eigen::MatrixBase<DerivedD>& d_output, Gradient* grad,
                 BackwardOptions options = {}) const noexcept {
     ws.template delta<kLayers - 1>() = d_output;
-    backward_layer<Batch, kLayers - 1, false>(ws, grad, options);
+    backward_layer<Batch, kLayers - 1, false, 0>(ws, grad, options);
+  }
+
+  // Backward pass for dLoss/d(the last Rows inputs) alone, after forward(ws): the result is
+  // ws.input_gradient_tail<Rows>(); no parameter gradients. SAC's actor step needs each
+  // critic's gradient with respect to the action only, its last inputs: the first layer's
+  // input-gradient product then has Rows rows instead of kInputs. Each element is summed in
+  // the same order as by backward() with input_gradient, so with the AVX-512 GEMM the values
+  // are the same bits as the bottom rows of input_gradient().
+  template <int Rows, int Batch, typename DerivedD>
+  void backward_input_tail(Workspace<Batch>& ws,
+                           const Eigen::MatrixBase<DerivedD>& d_output) const noexcept {
+    static_assert(Rows >= 1 && Rows <= kInputs, "the tail is 1 to kInputs rows");
+    ws.template delta<kLayers - 1>() = d_output;
+    backward_layer<Batch, kLayers - 1, false, Rows>(ws, nullptr, {.input_gradient = true});
   }
 
  private:
@@ -401,6 +428,26 @@ class Mlp {
     } else {
       Eigen::Map<BatchMatrix<kIn<L>, Batch>, Eigen::AlignedMax>{out}.noalias() =
           weight<L>().transpose() * dz;
+    }
+  }
+
+  // ws.input_gradient_tail<Rows>() = (the last Rows columns of W_0)^T dz. With AVX-512 as
+  // dx^T(Batch x Rows) = dz^T W_0(:, tail), one sample per row (Rows is narrow), then turned
+  // back; the tail columns of the column-major W_0 are contiguous.
+  template <int Rows, int Batch, typename DerivedDz>
+  void input_gradient_tail_product(Workspace<Batch>& ws, const DerivedDz& dz) const noexcept {
+    constexpr int kFirst = kIn<0> - Rows;
+    T* out = ws.input_gradient_mut().data();
+    if constexpr (kCanTransposeInputGradient<Batch>) {
+      using kernels::avx512::Epilogue;
+      T* dxt = ws.transpose_scratch();
+      kernels::avx512::gemm_transposed_a<Batch, Rows, kOut<0>, kOut<0>, 1, kOut<0>, Batch,
+                                         Epilogue::Overwrite>(
+          dz.data(), weight<0>().data() + kFirst * kOut<0>, dxt, nullptr, ws.pack_scratch());
+      kernels::avx512::transpose<Batch, Rows>(dxt, out, false);
+    } else {
+      Eigen::Map<BatchMatrix<Rows, Batch>, Eigen::AlignedMax>{out}.noalias() =
+          weight<0>().template rightCols<Rows>().transpose() * dz;
     }
   }
 
@@ -457,7 +504,8 @@ class Mlp {
 
   // On entry ws.delta<L>() holds dLoss/d(output of layer L), already multiplied by the
   // activation's derivative when DerivativeApplied (the previous product's epilogue did it).
-  template <int Batch, int L, bool DerivativeApplied>
+  // TailRows > 0: the input gradient of the last TailRows inputs only (backward_input_tail).
+  template <int Batch, int L, bool DerivativeApplied, int TailRows>
   void backward_layer(Workspace<Batch>& ws, Gradient* grad,
                       const BackwardOptions& options) const noexcept {
     auto dz = ws.template delta<L>();
@@ -500,7 +548,9 @@ class Mlp {
     }
     if constexpr (L > 0) {
       input_gradient_product<L>(ws, dz, ws.template delta<L - 1>().data());
-      backward_layer<Batch, L - 1, kFusesDerivative<L, Batch>>(ws, grad, options);
+      backward_layer<Batch, L - 1, kFusesDerivative<L, Batch>, TailRows>(ws, grad, options);
+    } else if constexpr (TailRows > 0) {
+      input_gradient_tail_product<TailRows>(ws, dz);
     } else {
       if (options.input_gradient) {
         if constexpr (kTransposedInputGradient<Batch>) {

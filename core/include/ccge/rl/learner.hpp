@@ -422,8 +422,8 @@ class Learner {
       d_critic_.setZero();
       for (int j = 0; j < Batch; ++j)
         if (argmin_[static_cast<std::size_t>(j)] == c) d_critic_(0, j) = -(T(1) - sup_(j)) * inv_b;
-      critics_[c].backward(critic_ws_[c], d_critic_, nullptr, {.input_gradient = true});
-      d_action_ += critic_ws_[c].input_gradient().template bottomRows<ActSize>();
+      critics_[c].template backward_input_tail<ActSize>(critic_ws_[c], d_critic_);
+      d_action_ += critic_ws_[c].template input_gradient_tail<ActSize>();
     }
     const Row d_log_prob = Row::Constant(a * inv_b);
     head_.backward(d_action_, d_log_prob, d_mean_, d_log_std_);

@@ -18,9 +18,8 @@ template <typename... Pairs>
 struct SizeList {};
 
 // The first pair is the default.
-using SupportedSizes =
-    SizeList<NetSizes<64, 64>, NetSizes<128, 128>, NetSizes<128, 256>, NetSizes<128, 512>,
-             NetSizes<256, 256>>;
+using SupportedSizes = SizeList<NetSizes<64, 64>, NetSizes<128, 128>, NetSizes<128, 256>,
+                                NetSizes<128, 512>, NetSizes<256, 256>>;
 inline constexpr int kDefaultHidden = 64;
 inline constexpr int kDefaultBatch = 64;
 

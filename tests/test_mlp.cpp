@@ -193,16 +193,15 @@ void check_batched_float_against_double(std::uint64_t seed) {
       wd.input_gradient().template bottomRows<kTail>();
   f.template backward_input_tail<kTail>(wf, df);
   d.template backward_input_tail<kTail>(wd, dd);
-  constexpr bool kSameKernel =
-      ccge::nn::kernels::avx512::kAvailable && Batch > 2 &&
-      ccge::nn::kernels::avx512::supports_transposed_a(Batch, FloatNet::template kOut<0>);
+  constexpr bool kSameKernel = FloatNet::template kCanTransposeInputGradient<Batch>;
+  const auto tail_float = wf.template input_gradient_tail<kTail>();
+  const auto tail_double = wd.template input_gradient_tail<kTail>();
   for (int j = 0; j < Batch; ++j)
     for (int r = 0; r < kTail; ++r) {
-      const float tail = wf.template input_gradient_tail<kTail>()(r, j);
-      ASSERT_NEAR(tail, wd.template input_gradient_tail<kTail>()(r, j),
-                  1e-4 * (1 + std::abs(wd.template input_gradient_tail<kTail>()(r, j))))
+      const float tail = tail_float(r, j);
+      ASSERT_NEAR(tail, tail_double(r, j), 1e-4 * (1 + std::abs(tail_double(r, j))))
           << "tail input gradient " << r << ", sample " << j;
-      ASSERT_NEAR(wd.template input_gradient_tail<kTail>()(r, j), full_tail_double(r, j), 1e-12)
+      ASSERT_NEAR(tail_double(r, j), full_tail_double(r, j), 1e-12)
           << "double tail against the full input gradient " << r << ", sample " << j;
       if constexpr (kSameKernel) {
         ASSERT_EQ(tail, full_tail(r, j)) << "tail bits " << r << ", sample " << j;

@@ -431,9 +431,11 @@ class Mlp {
     }
   }
 
-  // ws.input_gradient_tail<Rows>() = (the last Rows columns of W_0)^T dz. With AVX-512 as
-  // dx^T(Batch x Rows) = dz^T W_0(:, tail), one sample per row (Rows is narrow), then turned
-  // back; the tail columns of the column-major W_0 are contiguous.
+  // ws.input_gradient_tail<Rows>() = (the last Rows columns of W_0)^T dz (Rows = kIn<0>: the
+  // whole input gradient). With AVX-512 as dx^T(Batch x Rows) = dz^T W_0(:, tail), one sample
+  // per row (for a narrow Rows, or an input width that is not a multiple of 16), then turned
+  // back: dz^T is dz read row-major, B(k = output, j = input) = W(k, kFirst + j) =
+  // w[k + (kFirst + j) * Out], the tail columns of the column-major W_0 being contiguous.
   template <int Rows, int Batch, typename DerivedDz>
   void input_gradient_tail_product(Workspace<Batch>& ws, const DerivedDz& dz) const noexcept {
     constexpr int kFirst = kIn<0> - Rows;
@@ -554,14 +556,7 @@ class Mlp {
     } else {
       if (options.input_gradient) {
         if constexpr (kTransposedInputGradient<Batch>) {
-          // dx^T(Batch x In) = dz^T W: dz^T is dz read row-major, B(k = output, j = input) =
-          // W(k, j) = w[k + j * Out].
-          using kernels::avx512::Epilogue;
-          T* dxt = ws.transpose_scratch();
-          kernels::avx512::gemm_transposed_a<Batch, kIn<0>, kOut<0>, kOut<0>, 1, kOut<0>, Batch,
-                                             Epilogue::Overwrite>(dz.data(), weight<0>().data(),
-                                                                  dxt, nullptr, ws.pack_scratch());
-          kernels::avx512::transpose<Batch, kIn<0>>(dxt, ws.input_gradient_mut().data(), false);
+          input_gradient_tail_product<kIn<0>>(ws, dz);  // every input: the whole W_0
         } else {
           input_gradient_product<0>(ws, dz, ws.input_gradient_mut().data());
         }

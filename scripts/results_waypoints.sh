@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Reproduces docs/results.md: CCGE (explicit and implicit uncertainty) and SAC on
 # QuadX-Waypoints with the PID oracle (sparse reward), SEEDS seeds each, STEPS environment steps,
-# two runs at a time (one per core), then the learning-curve plot.
+# two runs at a time (one per core), then each final policy on 100 evaluation episodes beside
+# the oracle (ccge eval; final_eval.json in each run directory) and the learning-curve plot.
 #   scripts/results_waypoints.sh [OUT_DIR] [STEPS] [SEEDS]
 # Defaults: results/waypoints, 500000 steps, 5 seeds (about 15 x 2-4 minutes on 2 cores at the
 # default 64x64 networks and batch 64).
@@ -37,5 +38,15 @@ done
 printf '%s\n' "${jobs[@]}" | xargs -P "${PARALLEL:-2}" -I{} sh -c \
   "$ccge train --task waypoints --steps $steps --eval-every 10000 --eval-episodes 10 \
      --checkpoint-every 0 --no-replay-in-checkpoint {} > /dev/null 2>&1 || echo 'failed: {}'"
+# Each final policy on 100 evaluation episodes (the first 10 are the ones above), beside the
+# oracle on the same episodes: final_eval.json, which summarize_results.py reads.
+for seed in $(seq 1 "$seeds"); do
+  for run in $runs; do
+    dir="$out/$run-$seed"
+    [ -f "$dir/policy.bin" ] || continue
+    "$ccge" eval --task waypoints --policy "$dir" --episodes 100 --json "$dir/final_eval.json" \
+      > /dev/null || echo "failed: ccge eval of $dir"
+  done
+done
 /usr/bin/python3 scripts/plot_learning.py "$out/waypoints.png" "$out"/*/
 echo "runs in $out; plot: $out/waypoints.png"

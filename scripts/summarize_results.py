@@ -11,9 +11,15 @@ as the mean of the values between the 25th and 75th percentiles, inclusive), min
 Then per group: the peak of the mean curve, its mean over the last 100k steps, and at how many
 evaluation steps the mean is above the baseline group's of the same sweep (ties counted apart).
 Runs from several sweep directories are named <sweep>/<group>.
+Where a run directory holds final_eval.json (`ccge eval --json` of its final policy, as
+scripts/results_waypoints.sh writes it), a last table gives per group the final policy's
+figure over that file's episodes, per seed and in the mean, beside the oracle's on the same
+episodes, and the seeds whose policy is above the oracle by more than two standard errors of
+the episode-by-episode difference.
 """
 import argparse
 import csv
+import json
 import os
 import re
 from collections import defaultdict
@@ -37,6 +43,7 @@ def main():
     args = ap.parse_args()
     steps = [int(s) for s in args.steps.split(",")]
     groups = defaultdict(dict)
+    finals = defaultdict(dict)  # group -> run -> final_eval.json
     parents = {os.path.dirname(os.path.normpath(run)) for run in args.runs}
     for run in args.runs:
         name = os.path.basename(os.path.normpath(run))
@@ -49,6 +56,10 @@ def main():
         with open(path) as f:
             rows = {int(r["step"]): float(r[args.metric]) for r in csv.DictReader(f)}
         groups[group][name] = rows
+        final = os.path.join(run, "final_eval.json")
+        if os.path.exists(final):
+            with open(final) as f:
+                finals[group][name] = json.load(f)
     print("| run | seeds | " + " | ".join(f"{s // 1000}k" for s in steps) + " |")
     print("|---|---|" + "---|" * len(steps))
     for group, runs in sorted(groups.items()):
@@ -88,6 +99,26 @@ def main():
             line += (f"; above {args.baseline} at {above} of {len(shared)} evaluations"
                      f" ({ties} equal)")
         print(line)
+
+    if not finals:
+        return
+    print()
+    print("| run | final policy, episodes | mean over seeds | per seed | oracle, same episodes "
+          "| seeds above the oracle |")
+    print("|---|---|---|---|---|---|")
+    for group, runs in sorted(finals.items()):
+        names = sorted(runs, key=lambda n: int(re.search(r"(\d+)$", n).group(1))
+                       if re.search(r"\d+$", n) else 0)
+        mine = [runs[n]["policy"]["mean_targets"] for n in names]
+        episodes = sorted({runs[n]["episodes"] for n in names})
+        oracle = sorted({round(runs[n]["oracle"]["mean_targets"], 2) for n in names
+                         if runs[n].get("oracle")})
+        above = sum(1 for n in names if runs[n].get("policy_minus_oracle") and
+                    runs[n]["policy_minus_oracle"]["mean_targets"] >
+                    2 * runs[n]["policy_minus_oracle"]["se_targets"])
+        print(f"| {group} | {'/'.join(map(str, episodes))} | {sum(mine) / len(mine):.2f} "
+              f"(IQM {iqm(mine):.2f}) | {', '.join(f'{v:.2f}' for v in mine)} | "
+              f"{'/'.join(f'{o:.2f}' for o in oracle) or '-'} | {above} of {len(names)} |")
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 #!/usr/bin/python3
 """Checks summarize_results.py on hand-made run directories (ctest: summarize_results)."""
+import json
 import os
 import subprocess
 import sys
@@ -14,6 +15,14 @@ def write_run(root, name, targets):
         f.write("step,mean_targets,guidance_ratio\n")
         for i, t in enumerate(targets):
             f.write(f"{(i + 1) * 50000},{t},0.1\n")
+
+
+def write_final(root, name, targets, oracle, diff_se):
+    summary = {"episodes": 100, "policy": {"mean_targets": targets},
+               "oracle": {"mean_targets": oracle},
+               "policy_minus_oracle": {"mean_targets": targets - oracle, "se_targets": diff_se}}
+    with open(os.path.join(root, name, "final_eval.json"), "w") as f:
+        json.dump(summary, f)
 
 
 def run(*dirs):
@@ -45,6 +54,13 @@ def main():
                      "sweep-b/ccge: peak mean 4.00 at 50k, mean over the last 100k steps 4.00\n"]:
             assert line in two, f"missing {line!r} in:\n{two}"
         assert "sweep-b/ccge: peak mean 4.00 at 50k, mean over the last 100k steps 4.00;" not in two
+        # Final policies: seed 1 is above the oracle by 1.0 > 2 x 0.1; seed 2 by 0.1 < 2 x 0.1.
+        write_final(a, "ccge-1", 4.0, 3.0, 0.1)
+        write_final(a, "ccge-2", 3.1, 3.0, 0.1)
+        three = run(os.path.join(a, "ccge-1"), os.path.join(a, "ccge-2"), os.path.join(a, "sac-1"))
+        line = "| ccge | 100 | 3.55 (IQM 3.55) | 4.00, 3.10 | 3.00 | 1 of 2 |"
+        assert line in three, f"missing {line!r} in:\n{three}"
+        assert "| sac | 100" not in three
     print("summarize_results: ok")
 
 

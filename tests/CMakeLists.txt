@@ -16,6 +16,8 @@ ccge_add_test(test_core
   test_rng.cpp
   test_activation_gradients.cpp
   test_mlp.cpp
+  test_mlp_batched_64.cpp
+  test_mlp_batched_256.cpp
   test_optim.cpp
   test_serialize.cpp
   test_eigen_guard.cpp

@@ -4,12 +4,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <type_traits>
 #include <vector>
 
+#include "ccge/nn/serialize.hpp"
 #include "ccge/rl/learner.hpp"
+#include "ccge/rl/policy.hpp"
 
 namespace {
 
@@ -532,6 +536,42 @@ TEST(Learner, NonFiniteObservationIsCountedAndAnsweredWithTheOracle) {
   const auto e = l->act_deterministic(obs);
   EXPECT_EQ(e[0], 0.0);
   EXPECT_EQ(l->stats().rejected_observations, 2u);
+}
+
+// The deployed policy (policy.hpp): what `ccge eval` and firmware run from policy.bin.
+TEST(DeterministicPolicy, ActsAsTheLearnerAfterSaveAndLoad) {
+  auto l = std::make_unique<SmallLearner>(ccge_config());
+  ccge::Rng rng(31);
+  for (int i = 0; i < 3; ++i) l->update(make_sample(rng));  // trained, not just initialised
+  std::vector<std::uint8_t> blob(ccge::nn::serialized_size<SmallLearner::Actor>());
+  ASSERT_EQ(ccge::nn::save(l->actor(), blob.data(), blob.size()), blob.size());
+  using Policy = ccge::rl::DeterministicPolicy<double, kObs, kAct, kHid>;
+  static_assert(std::is_same_v<Policy::Net, SmallLearner::Actor>);
+  auto p = std::make_unique<Policy>();
+  ASSERT_EQ(ccge::nn::load(p->net(), blob.data(), blob.size()), ccge::nn::LoadError::Ok);
+  for (int t = 0; t < 20; ++t) {
+    double obs[kObs];
+    for (double& o : obs) o = rng.uniform(-2.0f, 2.0f);
+    const auto want = l->act_deterministic(obs);
+    const auto got = p->act(obs);
+    for (int i = 0; i < kAct; ++i) EXPECT_EQ(got[i], want[i]) << "step " << t << ", action " << i;
+  }
+  EXPECT_EQ(p->rejected_observations(), 0u);
+}
+
+TEST(DeterministicPolicy, TanhOfTheMeanAndZerosForNonFiniteObservations) {
+  auto p = std::make_unique<ccge::rl::DeterministicPolicy<double, kObs, kAct, kHid>>();
+  const double mean[kAct] = {0.7, -2.0}, log_std[kAct] = {1.0, -3.0};
+  make_constant_actor(p->net(), mean, log_std);
+  const double obs[kObs] = {0.1, -0.4, 3.0};
+  const auto a = p->act(obs);
+  EXPECT_DOUBLE_EQ(a[0], std::tanh(0.7));  // the log-std never enters the action
+  EXPECT_DOUBLE_EQ(a[1], std::tanh(-2.0));
+  const double bad[kObs] = {0.0, 0.0, std::numeric_limits<double>::infinity()};
+  const auto z = p->act(bad);
+  EXPECT_EQ(z[0], 0.0);
+  EXPECT_EQ(z[1], 0.0);
+  EXPECT_EQ(p->rejected_observations(), 1u);
 }
 
 TEST(Learner, CheckpointRoundTripContinuesIdentically) {

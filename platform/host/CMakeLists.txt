@@ -17,7 +17,7 @@ target_include_directories(ccge_host_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(ccge_host_runtime PUBLIC ccge::core Threads::Threads)
 ccge_target_warnings(ccge_host_runtime)
 
-add_executable(ccge src/main.cpp src/demo.cpp src/fly.cpp
+add_executable(ccge src/main.cpp src/demo.cpp src/fly.cpp src/evaluate.cpp
   src/train.cpp src/checkpoint.cpp src/train_report.cpp
   src/train_waypoints.cpp src/train_hover.cpp src/train_pendulum.cpp)
 target_link_libraries(ccge PRIVATE ccge::host ccge::host_runtime ccge::sim CLI11::CLI11)
@@ -84,6 +84,20 @@ add_test(NAME ccge_train_resume_equal_waypoints
   COMMAND ${CMAKE_COMMAND} -DCCGE=$<TARGET_FILE:ccge> -DDIR=${_train_dir}/resume-waypoints
           -DTASK=waypoints -DALGO=ccge -DSTEPS=4000 -DSPLIT=2500 -DCKPT=1000
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/train_resume_equal.cmake)
+# `ccge eval` of the Waypoints run's policy reproduces its last evaluation exactly; a policy
+# flown on the wrong task, or a missing file, is refused.
+add_test(NAME ccge_eval_matches_training
+  COMMAND ${CMAKE_COMMAND} -DCCGE=$<TARGET_FILE:ccge> -DRUN=${_train_dir}/waypoints
+          -DTASK=waypoints -DEPISODES=5
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/eval_matches_training.cmake)
+add_test(NAME ccge_eval_rejects_wrong_task
+  COMMAND ccge eval --task hover --policy ${_train_dir}/waypoints)
+add_test(NAME ccge_eval_rejects_missing_policy
+  COMMAND ccge eval --task waypoints --policy ${_train_dir}/no-such-run)
+set_tests_properties(ccge_eval_matches_training ccge_eval_rejects_wrong_task PROPERTIES
+  FIXTURES_REQUIRED ccge_train_runs)
+set_tests_properties(ccge_eval_rejects_wrong_task ccge_eval_rejects_missing_policy PROPERTIES
+  WILL_FAIL TRUE)
 # The learning-curve script on the runs above (system python3 with matplotlib).
 find_program(CCGE_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(CCGE_SYSTEM_PYTHON)

@@ -1,27 +1,29 @@
 // A policy exported as a C++ header (ccge_host/policy_export.hpp, the writer of `ccge train`)
-// compiled into firmware: kPolicyParams is a constexpr array in flash, copied into an Mlp
-// the way the header's comment says, and the target's forward pass on the header's probe
-// inputs is checked against the host's outputs (relative tolerance 1e-4; outputs near zero
-// are judged against the probe's largest output). The header is generated at build time by
+// compiled into firmware: kPolicyParams is a constexpr array in flash, copied into a
+// DeterministicPolicy the way the header's comment says. The target's forward pass on the
+// header's probe inputs is checked against the host's outputs (relative tolerance 1e-4;
+// outputs near zero are judged against the probe's largest output), and so is the deployed
+// action DeterministicPolicy::act() against tanh of the host's means (absolute tolerance
+// 1e-4 x max(1, the probe's largest output)). The header is generated at build time by
 // gen_exported_policy.cpp. Exit status 0 = all match, 1 = a mismatch.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <iterator>
 
-#include "ccge/nn/mlp.hpp"
+#include "ccge/rl/policy.hpp"
 #include "ccge_fw/semihosting.h"
 #include "exported_policy.hpp"
 
 namespace {
 
 namespace p = ccge_policy;
-using Policy = ccge::nn::Mlp<float, p::kPolicyObs, p::kPolicyHidden, p::kPolicyHidden,
-                             2 * p::kPolicyAct, ccge::nn::ReLU>;
-static_assert(Policy::kParams == p::kPolicyParamCount, "the header's parameter count");
+// The header's own recipe (policy_export.hpp).
+using Policy = ccge::rl::DeterministicPolicy<float, p::kPolicyObs, p::kPolicyAct, p::kPolicyHidden>;
+static_assert(Policy::Net::kParams == p::kPolicyParamCount, "the header's parameter count");
 
 Policy g_policy;  // static storage
-Policy::Workspace<1> g_ws;
+Policy::Net::Workspace<1> g_ws;
 
 constexpr float kRelativeTolerance = 1e-4f;
 
@@ -32,7 +34,8 @@ int main() {
     ccge_fw_write("fw_exported_policy: kPolicyParams is not 64-byte aligned\n");
     return 1;
   }
-  std::copy(std::begin(p::kPolicyParams), std::end(p::kPolicyParams), g_policy.params().data());
+  std::copy(std::begin(p::kPolicyParams), std::end(p::kPolicyParams),
+            g_policy.net().params().data());
 
   constexpr int kOut = 2 * p::kPolicyAct;
   int mismatches = 0;
@@ -40,7 +43,7 @@ int main() {
   for (int probe = 0; probe < p::kPolicyProbes; ++probe) {
     for (int i = 0; i < p::kPolicyObs; ++i)
       g_ws.input()(i, 0) = p::kPolicyProbeInputs[probe * p::kPolicyObs + i];
-    g_policy.forward(g_ws);
+    g_policy.net().forward(g_ws);
     const float* want = p::kPolicyProbeOutputs + probe * kOut;
     float scale = 0.0f;
     for (int i = 0; i < kOut; ++i) scale = std::fmax(scale, std::fabs(want[i]));
@@ -50,6 +53,12 @@ int main() {
       const float err = std::fabs(got - want[i]) / ref;
       if (!(err <= kRelativeTolerance)) ++mismatches;
       if (err > worst || err != err) worst = err;
+    }
+    // The deployed action: tanh of the mean outputs, from the policy's own workspace.
+    const auto action = g_policy.act(p::kPolicyProbeInputs + probe * p::kPolicyObs);
+    for (int i = 0; i < p::kPolicyAct; ++i) {
+      const float err = std::fabs(action[i] - std::tanh(want[i]));
+      if (!(err <= kRelativeTolerance * std::fmax(scale, 1.0f))) ++mismatches;
     }
   }
   ccge_fw_write("fw_exported_policy: ");

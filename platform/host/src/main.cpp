@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 
 #include "demo.hpp"
+#include "evaluate.hpp"
 #include "fly.hpp"
 #include "train.hpp"
 
@@ -28,11 +29,13 @@ int main(int argc, char** argv) {
 
   CLI::App* train_cmd = ccge::host::add_train_command(app);
   CLI::App* export_cmd = ccge::host::add_export_command(app);
+  CLI::App* eval_cmd = ccge::host::add_eval_command(app);
 
   CLI11_PARSE(app, argc, argv);
   if (demo_cmd->parsed()) return ccge::host::run_demo(demo);
   if (fly_cmd->parsed()) return ccge::host::run_fly(fly);
   if (train_cmd->parsed()) return ccge::host::run_train(*train_cmd);
   if (export_cmd->parsed()) return ccge::host::run_export(*export_cmd);
+  if (eval_cmd->parsed()) return ccge::host::run_eval(*eval_cmd);
   return 0;
 }

@@ -20,16 +20,13 @@
 #include "ccge_host/runtime.hpp"
 #include "ccge_host/two_core_training.hpp"
 #include "checkpoint.hpp"
+#include "evaluation.hpp"
 #include "train_dispatch.hpp"
 #include "train_report.hpp"
 #include "train_sizes.hpp"
 #include "train_tasks.hpp"
 
 namespace ccge::host::train {
-
-// Evaluation episodes start from episode_seed(kEvalSeedBase, i): the same episodes for every
-// evaluation of every run and seed.
-inline constexpr std::uint64_t kEvalSeedBase = 1000003;
 
 // DIR/policy.bin (ccge::nn::save of the actor) and DIR/policy.hpp (policy_export.hpp).
 template <typename LearnerT>
@@ -308,21 +305,12 @@ class Session {
     int crashes = 0;
     const int m = settings_.eval_episodes;
     for (int i = 0; i < m; ++i) {
-      auto obs = eval_env_->reset(rl::episode_seed(kEvalSeedBase, static_cast<std::uint64_t>(i)));
-      double ret = 0.0;
-      for (int len = 1;; ++len) {
-        const auto action = learner_->act_deterministic(obs.data());
-        const auto r = eval_env_->step(action);
-        ret += static_cast<double>(r.reward);
-        obs = r.observation;
-        if (r.terminated || r.truncated) {
-          targets_sum += r.info.targets_reached;
-          crashes += r.terminated ? 1 : 0;
-          length_sum += len;
-          break;
-        }
-      }
-      ret_sum += ret;
+      const EpisodeOutcome e = run_eval_episode(
+          *eval_env_, i, [&](const float* obs) { return learner_->act_deterministic(obs); });
+      targets_sum += e.targets_reached;
+      crashes += e.terminated ? 1 : 0;
+      length_sum += e.length;
+      ret_sum += e.episode_return;
     }
     row.step = loop_->env_steps();
     row.episodes = loop_->episodes();

@@ -40,6 +40,7 @@
 #include "ccge/optim/adam.hpp"
 #include "ccge/optim/vector_ops.hpp"
 #include "ccge/rl/guidance.hpp"
+#include "ccge/rl/policy.hpp"
 #include "ccge/rl/replay.hpp"
 #include "ccge/rl/squashed_gaussian.hpp"
 #include "ccge/rng.hpp"
@@ -154,7 +155,7 @@ class Learner {
   static constexpr int kBatch = Batch;
   static constexpr int kCritics = Critics;
 
-  using Actor = nn::Mlp<T, ObsSize, Hidden, Hidden, 2 * ActSize, nn::ReLU>;
+  using Actor = PolicyNet<T, ObsSize, ActSize, Hidden>;
   using Critic = nn::Mlp<T, ObsSize + ActSize, Hidden, Hidden, 2, nn::ReLU>;
   using ActorOptimizer = optim::Adam<T, Actor::kParams, true>;
   using CriticOptimizer = optim::Adam<T, Critic::kParams, true>;
@@ -281,17 +282,11 @@ class Learner {
   }
 
   // Evaluation: the deterministic policy tanh(mean), never the oracle.
+  // (policy.hpp's deterministic_action: what an exported policy executes.)
   Action act_deterministic(const T* observation) noexcept {
-    Action a{};
-    if (!optim::all_finite<ObsSize>(observation)) {
+    Action a;
+    if (!deterministic_action<ActSize>(actor_, act_ws_, observation, a.data()))
       ++stats_.rejected_observations;
-      return a;
-    }
-    auto in = act_ws_.input();
-    for (int i = 0; i < ObsSize; ++i) in(i, 0) = observation[i];
-    actor_.forward(act_ws_);
-    const auto out = act_ws_.output();
-    for (int i = 0; i < ActSize; ++i) a[i] = std::tanh(out(i, 0));
     return a;
   }
 

@@ -81,12 +81,14 @@ std::string policy_header(const Actor& actor, const PolicyHeaderOptions& o = {})
   line("// kPolicyParams is the Mlp's flat parameter array as it is in memory (column-major");
   line("// weights, 16-element aligned segments, zero padding). To load it:");
   line("//");
-  line("//   using Policy = ccge::nn::Mlp<float, kPolicyObs, kPolicyHidden, kPolicyHidden,");
-  line("//                                2 * kPolicyAct, ccge::nn::ReLU>;");
+  line("//   #include \"ccge/rl/policy.hpp\"");
+  line("//   using Policy = ccge::rl::DeterministicPolicy<float, kPolicyObs, kPolicyAct,");
+  line("//                                                kPolicyHidden>;");
   line("//   static Policy policy;  // static storage");
-  line("//   static_assert(Policy::kParams == kPolicyParamCount);");
+  line("//   static_assert(Policy::Net::kParams == kPolicyParamCount);");
   line("//   std::copy(std::begin(kPolicyParams), std::end(kPolicyParams),");
-  line("//             policy.params().data());");
+  line("//             policy.net().params().data());");
+  line("//   const auto action = policy.act(observation);  // tanh(mean); zeros if not finite");
   line("//");
   line("// kPolicyProbeInputs (kPolicyProbes x kPolicyObs) and kPolicyProbeOutputs");
   line(

@@ -1,0 +1,232 @@
+#include "evaluate.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ccge/nn/serialize.hpp"
+#include "ccge/rl/policy.hpp"
+#include "ccge_host/file_io.hpp"
+#include "ccge_host/fp_env.hpp"
+#include "checkpoint.hpp"
+#include "evaluation.hpp"
+#include "json.hpp"
+#include "train_sizes.hpp"
+#include "train_tasks.hpp"
+
+namespace ccge::host {
+
+namespace {
+
+struct EvalOptions {
+  std::string task = "waypoints";
+  std::string policy;  // policy.bin, or the run directory holding it
+  int episodes = 100;
+  bool no_oracle = false;
+  std::string json;  // optional: the summary as JSON (written atomically)
+};
+EvalOptions g_eval;
+
+// The episodes of one controller, in episode order.
+struct Flown {
+  std::vector<double> targets, returns;
+  int crashes = 0;
+  double length_sum = 0.0;
+};
+
+template <typename Env, typename Act, typename BeforeEpisode>
+Flown fly_episodes(Env& env, int episodes, Act&& act, BeforeEpisode&& before_episode) {
+  Flown f;
+  for (int i = 0; i < episodes; ++i) {
+    before_episode();
+    const train::EpisodeOutcome e = train::run_eval_episode(env, i, act);
+    f.targets.push_back(e.targets_reached);
+    f.returns.push_back(e.episode_return);
+    f.crashes += e.terminated ? 1 : 0;
+    f.length_sum += e.length;
+  }
+  return f;
+}
+
+// Mean and its standard error (sample standard deviation / sqrt(n); 0 for one value).
+struct MeanSe {
+  double mean = 0.0, se = 0.0;
+};
+MeanSe mean_se(const std::vector<double>& v) {
+  const double n = static_cast<double>(v.size());
+  double sum = 0.0;
+  for (double x : v) sum += x;
+  MeanSe r;
+  r.mean = sum / n;
+  if (v.size() < 2) return r;
+  double ss = 0.0;
+  for (double x : v) ss += (x - r.mean) * (x - r.mean);
+  r.se = std::sqrt(ss / (n - 1.0) / n);
+  return r;
+}
+
+void report(const char* who, const Flown& f, bool with_targets, Json& j) {
+  const MeanSe t = mean_se(f.targets), r = mean_se(f.returns);
+  const double n = static_cast<double>(f.returns.size());
+  if (with_targets)
+    std::printf(
+        "  %-7s targets reached %.2f +- %.2f, return %.1f +- %.1f, crashes %.0f%%, length %.0f\n",
+        who, t.mean, t.se, r.mean, r.se, 100.0 * f.crashes / n, f.length_sum / n);
+  else
+    std::printf("  %-7s return %.1f +- %.1f, length %.0f\n", who, r.mean, r.se, f.length_sum / n);
+  j.begin(who);
+  j.num("mean_return", r.mean);
+  j.num("se_return", r.se);
+  j.num("mean_targets", t.mean);
+  j.num("se_targets", t.se);
+  j.num("crash_rate", f.crashes / n);
+  j.num("mean_length", f.length_sum / n);
+  j.end();
+}
+
+template <typename Task, int Hidden>
+int evaluate_policy(const EvalOptions& o, const std::string& path,
+                    std::unique_ptr<rl::DeterministicPolicy<float, Task::Env::kObservationSize,
+                                                            Task::Env::kActionSize, Hidden>>
+                        policy) {
+  enable_flush_to_zero();  // as the training thread that ran ccge train's evaluations
+  auto env = Task::make_env();
+  const bool with_oracle = Task::kHasOracle && !o.no_oracle;
+  const bool with_targets = Task::kId != train::TaskId::Pendulum;
+  std::printf(
+      "ccge eval: %s (%s, hidden %d), %d evaluation episodes (ccge train evaluates the first "
+      "--eval-episodes of them)\n",
+      path.c_str(), train::task_name(Task::kId), Hidden, o.episodes);
+  Json j;
+  j.str("tool", "ccge eval");
+  j.str("task", train::task_name(Task::kId));
+  j.str("policy_file", path);
+  j.integer("hidden", Hidden);
+  j.integer("episodes", o.episodes);
+  j.uinteger("episode_seed_base", train::kEvalSeedBase);
+  const Flown mine = fly_episodes(
+      *env, o.episodes, [&](const float* obs) { return policy->act(obs); }, [] {});
+  report("policy", mine, with_targets, j);
+  if (with_oracle) {
+    auto oracle = Task::make_oracle(true);
+    const Flown pid = fly_episodes(
+        *env, o.episodes, [&](const float* obs) { return oracle->step(obs); },
+        [&] { oracle->reset(); });
+    report("oracle", pid, with_targets, j);
+    // Paired over the same episodes: the spread of the differences, not of each controller.
+    std::vector<double> dt(mine.targets.size()), dr(mine.returns.size());
+    for (std::size_t i = 0; i < dt.size(); ++i) {
+      dt[i] = mine.targets[i] - pid.targets[i];
+      dr[i] = mine.returns[i] - pid.returns[i];
+    }
+    const MeanSe t = mean_se(dt), r = mean_se(dr);
+    std::printf(
+        "  policy - oracle, episode by episode: targets %+.2f +- %.2f, return %+.1f +- %.1f\n",
+        t.mean, t.se, r.mean, r.se);
+    j.begin("policy_minus_oracle");
+    j.num("mean_targets", t.mean);
+    j.num("se_targets", t.se);
+    j.num("mean_return", r.mean);
+    j.num("se_return", r.se);
+    j.end();
+  } else {
+    j.null("oracle");
+  }
+  if (policy->rejected_observations() > 0)
+    std::printf("  note: %llu non-finite observations were answered with a zero action\n",
+                static_cast<unsigned long long>(policy->rejected_observations()));
+  j.uinteger("rejected_observations", policy->rejected_observations());
+  if (!o.json.empty()) {
+    if (std::string e = write_file_atomic(o.json, j.done()); !e.empty()) {
+      std::fprintf(stderr, "ccge eval: %s\n", e.c_str());
+      return 1;
+    }
+    std::printf("  summary: %s\n", o.json.c_str());
+  }
+  return 0;
+}
+
+// Tries the policy file as the task's actor at each hidden width `ccge train` supports.
+template <typename Task>
+int evaluate_task(const EvalOptions& o, const std::string& path,
+                  const std::vector<std::uint8_t>& bytes) {
+  using Env = typename Task::Env;
+  int rc = -1;  // -1: no width matched yet
+  std::string widths;
+  auto try_width = [&]<int Hidden>() {
+    using Policy = rl::DeterministicPolicy<float, Env::kObservationSize, Env::kActionSize, Hidden>;
+    if (widths.find(" " + std::to_string(Hidden) + ",") == std::string::npos)
+      widths += " " + std::to_string(Hidden) + ",";
+    if (rc >= 0) return;
+    auto policy = std::make_unique<Policy>();
+    const nn::LoadError e = nn::load(policy->net(), bytes.data(), bytes.size());
+    if (e == nn::LoadError::Ok) {
+      rc = evaluate_policy<Task, Hidden>(o, path, std::move(policy));
+    } else if (e != nn::LoadError::ShapeMismatch) {
+      std::fprintf(stderr, "ccge eval: refusing '%s': %s\n", path.c_str(), nn::describe(e));
+      rc = 1;
+    }
+  };
+  [&]<typename... P>(train::SizeList<P...>) {
+    (try_width.template operator()<P::kHidden>(), ...);
+  }(train::SupportedSizes{});
+  if (rc < 0) {
+    widths.pop_back();  // the last comma
+    std::fprintf(stderr,
+                 "ccge eval: refusing '%s': not a %s policy (observation %d, action %d, hidden%s): "
+                 "%s\n",
+                 path.c_str(), train::task_name(Task::kId), Env::kObservationSize, Env::kActionSize,
+                 widths.c_str(), nn::describe(nn::LoadError::ShapeMismatch));
+    rc = 1;
+  }
+  return rc;
+}
+
+}  // namespace
+
+CLI::App* add_eval_command(CLI::App& app) {
+  EvalOptions& o = g_eval;
+  CLI::App* c = app.add_subcommand(
+      "eval",
+      "fly a trained policy (policy.bin) on a task's evaluation episodes, beside the task's "
+      "oracle on the same episodes");
+  c->add_option("--task", o.task, "waypoints, hover or pendulum")
+      ->check(CLI::IsMember({"waypoints", "hover", "pendulum"}));
+  c->add_option("--policy", o.policy, "policy.bin (or the run directory holding it)")->required();
+  c->add_option("--episodes", o.episodes, "evaluation episodes (the first ones are ccge train's)")
+      ->check(CLI::Range(1, 100000));
+  c->add_flag("--no-oracle", o.no_oracle, "do not fly the oracle");
+  c->add_option("--json", o.json, "also write the summary to this JSON file");
+  return c;
+}
+
+int run_eval(const CLI::App&) {
+  const EvalOptions& o = g_eval;
+  std::error_code ec;
+  const std::string path =
+      std::filesystem::is_directory(o.policy, ec) ? o.policy + "/policy.bin" : o.policy;
+  std::vector<std::uint8_t> bytes;
+  if (std::string e = read_file(path, bytes); !e.empty()) {
+    std::fprintf(stderr, "ccge eval: %s\n", e.c_str());
+    return 1;
+  }
+  train::TaskId task{};
+  if (!train::parse_task(o.task, task)) {
+    std::fprintf(stderr, "ccge eval: unknown task '%s'\n", o.task.c_str());
+    return 2;
+  }
+  switch (task) {
+    case train::TaskId::Waypoints: return evaluate_task<train::WaypointsTask>(o, path, bytes);
+    case train::TaskId::Hover: return evaluate_task<train::HoverTask>(o, path, bytes);
+    case train::TaskId::Pendulum: return evaluate_task<train::PendulumTask>(o, path, bytes);
+  }
+  return 2;
+}
+
+}  // namespace ccge::host

@@ -79,7 +79,8 @@ void report(const char* who, const Flown& f, bool with_targets, Json& j) {
         "  %-7s targets reached %.2f +- %.2f, return %.1f +- %.1f, crashes %.0f%%, length %.0f\n",
         who, t.mean, t.se, r.mean, r.se, 100.0 * f.crashes / n, f.length_sum / n);
   else
-    std::printf("  %-7s return %.1f +- %.1f, length %.0f\n", who, r.mean, r.se, f.length_sum / n);
+    std::printf("  %-7s return %.1f +- %.1f, crashes %.0f%%, length %.0f\n", who, r.mean, r.se,
+                100.0 * f.crashes / n, f.length_sum / n);
   j.begin(who);
   j.num("mean_return", r.mean);
   j.num("se_return", r.se);
@@ -98,7 +99,7 @@ int evaluate_policy(const EvalOptions& o, const std::string& path,
   enable_flush_to_zero();  // as the training thread that ran ccge train's evaluations
   auto env = Task::make_env();
   const bool with_oracle = Task::kHasOracle && !o.no_oracle;
-  const bool with_targets = Task::kId != train::TaskId::Pendulum;
+  const bool with_targets = Task::kId == train::TaskId::Waypoints;  // as ccge train reports
   std::printf(
       "ccge eval: %s (%s, hidden %d), %d evaluation episodes (ccge train evaluates the first "
       "--eval-episodes of them)\n",
@@ -126,9 +127,12 @@ int evaluate_policy(const EvalOptions& o, const std::string& path,
       dr[i] = mine.returns[i] - pid.returns[i];
     }
     const MeanSe t = mean_se(dt), r = mean_se(dr);
-    std::printf(
-        "  policy - oracle, episode by episode: targets %+.2f +- %.2f, return %+.1f +- %.1f\n",
-        t.mean, t.se, r.mean, r.se);
+    if (with_targets)
+      std::printf(
+          "  policy - oracle, episode by episode: targets %+.2f +- %.2f, return %+.1f +- %.1f\n",
+          t.mean, t.se, r.mean, r.se);
+    else
+      std::printf("  policy - oracle, episode by episode: return %+.1f +- %.1f\n", r.mean, r.se);
     j.begin("policy_minus_oracle");
     j.num("mean_targets", t.mean);
     j.num("se_targets", t.se);

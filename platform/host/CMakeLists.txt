@@ -96,8 +96,12 @@ add_test(NAME ccge_eval_rejects_missing_policy
   COMMAND ccge eval --task waypoints --policy ${_train_dir}/no-such-run)
 set_tests_properties(ccge_eval_matches_training ccge_eval_rejects_wrong_task PROPERTIES
   FIXTURES_REQUIRED ccge_train_runs)
-set_tests_properties(ccge_eval_rejects_wrong_task ccge_eval_rejects_missing_policy PROPERTIES
-  WILL_FAIL TRUE)
+# (The message is checked, not just a failing exit: a missing file must not pass for a shape
+# mismatch.)
+set_tests_properties(ccge_eval_rejects_wrong_task PROPERTIES
+  PASS_REGULAR_EXPRESSION "refusing .*not a hover policy \\(observation 23, action 4")
+set_tests_properties(ccge_eval_rejects_missing_policy PROPERTIES
+  PASS_REGULAR_EXPRESSION "ccge eval: cannot open .*no-such-run")
 # The learning-curve script on the runs above (system python3 with matplotlib).
 find_program(CCGE_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(CCGE_SYSTEM_PYTHON)

@@ -2,7 +2,8 @@
 # Reproduces docs/results.md: CCGE (explicit and implicit uncertainty) and SAC on
 # QuadX-Waypoints with the PID oracle (sparse reward), SEEDS seeds each, STEPS environment steps,
 # two runs at a time (one per core), then each final policy on 100 evaluation episodes beside
-# the oracle (ccge eval; final_eval.json in each run directory) and the learning-curve plot.
+# the oracle (ccge eval; final_eval.json in each run directory), each best policy (the best
+# evaluation's) on 100 episodes that did not choose it (best_eval.json), and the plot.
 #   scripts/results_waypoints.sh [OUT_DIR] [STEPS] [SEEDS]
 # Defaults: results/waypoints, 500000 steps, 5 seeds (about 15 x 2-4 minutes on 2 cores at the
 # default 64x64 networks and batch 64).
@@ -39,13 +40,19 @@ printf '%s\n' "${jobs[@]}" | xargs -P "${PARALLEL:-2}" -I{} sh -c \
   "$ccge train --task waypoints --steps $steps --eval-every 10000 --eval-episodes 10 \
      --checkpoint-every 0 --no-replay-in-checkpoint {} > /dev/null 2>&1 || echo 'failed: {}'"
 # Each final policy on 100 evaluation episodes (the first 10 are the ones above), beside the
-# oracle on the same episodes: final_eval.json, which summarize_results.py reads.
+# oracle on the same episodes: final_eval.json, which summarize_results.py reads (and
+# best_eval.json).
 for seed in $(seq 1 "$seeds"); do
   for run in $runs; do
     dir="$out/$run-$seed"
     [ -f "$dir/policy.bin" ] || continue
     "$ccge" eval --task waypoints --policy "$dir" --episodes 100 --json "$dir/final_eval.json" \
       > /dev/null || echo "failed: ccge eval of $dir"
+    # The best evaluation's policy on 100 episodes it was not chosen on (10 to 109).
+    [ -f "$dir/best_policy.bin" ] || continue
+    "$ccge" eval --task waypoints --policy "$dir/best_policy.bin" --episodes 100 \
+      --first-episode 10 --json "$dir/best_eval.json" > /dev/null ||
+      echo "failed: ccge eval of $dir/best_policy.bin"
   done
 done
 /usr/bin/python3 scripts/plot_learning.py "$out/waypoints.png" "$out"/*/

@@ -15,7 +15,9 @@ Where a run directory holds final_eval.json (`ccge eval --json` of its final pol
 scripts/results_waypoints.sh writes it), a last table gives per group the final policy's
 figure over that file's episodes, per seed and in the mean, beside the oracle's on the same
 episodes, and the seeds whose policy is above the oracle by more than two standard errors of
-the episode-by-episode difference.
+the episode-by-episode difference. best_eval.json (`ccge eval --json` of best_policy.bin,
+the policy of the run's best evaluation, on episodes that did not choose it) gets the same
+table.
 """
 import argparse
 import csv
@@ -43,7 +45,8 @@ def main():
     args = ap.parse_args()
     steps = [int(s) for s in args.steps.split(",")]
     groups = defaultdict(dict)
-    finals = defaultdict(dict)  # group -> run -> final_eval.json
+    policy_files = {"final_eval.json": "final policy", "best_eval.json": "best policy"}
+    flown = {f: defaultdict(dict) for f in policy_files}  # file -> group -> run -> its JSON
     parents = {os.path.dirname(os.path.normpath(run)) for run in args.runs}
     for run in args.runs:
         name = os.path.basename(os.path.normpath(run))
@@ -56,10 +59,10 @@ def main():
         with open(path) as f:
             rows = {int(r["step"]): float(r[args.metric]) for r in csv.DictReader(f)}
         groups[group][name] = rows
-        final = os.path.join(run, "final_eval.json")
-        if os.path.exists(final):
-            with open(final) as f:
-                finals[group][name] = json.load(f)
+        for file in policy_files:
+            if os.path.exists(os.path.join(run, file)):
+                with open(os.path.join(run, file)) as f:
+                    flown[file][group][name] = json.load(f)
     print("| run | seeds | " + " | ".join(f"{s // 1000}k" for s in steps) + " |")
     print("|---|---|" + "---|" * len(steps))
     for group, runs in sorted(groups.items()):
@@ -100,26 +103,36 @@ def main():
                      f" ({ties} equal)")
         print(line)
 
-    if not finals:
-        return
+    for file, label in policy_files.items():
+        if flown[file]:
+            policy_table(flown[file], label)
+
+
+def policy_table(by_group, label):
+    """Per group: a saved policy flown by ccge eval, beside the oracle on the same episodes."""
     print()
-    print("| run | final policy, episodes | mean over seeds | per seed | oracle, same episodes "
+    print(f"| run | {label}, episodes | mean over seeds | per seed | oracle, same episodes "
           "| seeds above the oracle |")
     print("|---|---|---|---|---|---|")
-    for group, runs in sorted(finals.items()):
+    for group, runs in sorted(by_group.items()):
         names = sorted(runs, key=lambda n: int(re.search(r"(\d+)$", n).group(1))
                        if re.search(r"\d+$", n) else 0)
         mine = [runs[n]["policy"]["mean_targets"] for n in names]
-        episodes = sorted({runs[n]["episodes"] for n in names})
+        episodes = sorted({episode_range(runs[n]) for n in names})
         oracle = sorted({round(runs[n]["oracle"]["mean_targets"], 2) for n in names
                          if runs[n].get("oracle")})
         above = sum(1 for n in names if runs[n].get("policy_minus_oracle") and
                     runs[n]["policy_minus_oracle"]["mean_targets"] >
                     2 * runs[n]["policy_minus_oracle"]["se_targets"])
-        print(f"| {group} | {'/'.join(map(str, episodes))} | {sum(mine) / len(mine):.2f} "
+        print(f"| {group} | {'/'.join(episodes)} | {sum(mine) / len(mine):.2f} "
               f"(IQM {iqm(mine):.2f}) | {', '.join(f'{v:.2f}' for v in mine)} | "
               f"{'/'.join(f'{o:.2f}' for o in oracle) or '-'} | {above} of {len(names)} |")
 
+
+def episode_range(summary):
+    """"100" for episodes 0-99, "10-109" for 100 episodes from episode 10."""
+    first, n = summary.get("first_episode", 0), summary["episodes"]
+    return str(n) if first == 0 else f"{first}-{first + n - 1}"
 
 if __name__ == "__main__":
     main()

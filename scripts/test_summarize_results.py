@@ -17,11 +17,13 @@ def write_run(root, name, targets):
             f.write(f"{(i + 1) * 50000},{t},0.1\n")
 
 
-def write_final(root, name, targets, oracle, diff_se):
+def write_final(root, name, targets, oracle, diff_se, file="final_eval.json", first=None):
     summary = {"episodes": 100, "policy": {"mean_targets": targets},
                "oracle": {"mean_targets": oracle},
                "policy_minus_oracle": {"mean_targets": targets - oracle, "se_targets": diff_se}}
-    with open(os.path.join(root, name, "final_eval.json"), "w") as f:
+    if first is not None:
+        summary["first_episode"] = first
+    with open(os.path.join(root, name, file), "w") as f:
         json.dump(summary, f)
 
 
@@ -61,6 +63,14 @@ def main():
         line = "| ccge | 100 | 3.55 (IQM 3.55) | 4.00, 3.10 | 3.00 | 1 of 2 |"
         assert line in three, f"missing {line!r} in:\n{three}"
         assert "| sac | 100" not in three
+        # Best policies on held-out episodes 10-109: a table of their own.
+        write_final(a, "ccge-1", 4.5, 3.1, 0.2, "best_eval.json", 10)
+        write_final(a, "ccge-2", 3.5, 3.1, 0.1, "best_eval.json", 10)
+        four = run(os.path.join(a, "ccge-1"), os.path.join(a, "ccge-2"))
+        for line in ["| run | final policy, episodes |", "| ccge | 100 | 3.55 (IQM 3.55) |",
+                     "| run | best policy, episodes |",
+                     "| ccge | 10-109 | 4.00 (IQM 4.00) | 4.50, 3.50 | 3.10 | 2 of 2 |"]:
+            assert line in four, f"missing {line!r} in:\n{four}"
     print("summarize_results: ok")
 
 

@@ -22,6 +22,12 @@ add_executable(ccge src/main.cpp src/demo.cpp src/fly.cpp src/evaluate.cpp
   src/train_waypoints.cpp src/train_hover.cpp src/train_pendulum.cpp)
 target_link_libraries(ccge PRIVATE ccge::host ccge::host_runtime ccge::sim CLI11::CLI11)
 ccge_target_warnings(ccge)
+# The sanitizer presets build `ccge train` for two (hidden, batch) pairs instead of all of them
+# (src/train_sizes.hpp): each pair is a full learner instantiation, slow to compile instrumented.
+option(CCGE_REDUCED_TRAIN_SIZES "ccge train supports only 64/64 and 128/256" OFF)
+if(CCGE_REDUCED_TRAIN_SIZES)
+  target_compile_definitions(ccge PRIVATE CCGE_REDUCED_TRAIN_SIZES)
+endif()
 
 # The command-line tool, end to end: flying the oracle writes a trajectory; bad input is refused.
 add_test(NAME ccge_fly_waypoints COMMAND ccge fly --task waypoints --episodes 2 --out ${CMAKE_CURRENT_BINARY_DIR}/fly-test)
@@ -90,12 +96,17 @@ add_test(NAME ccge_eval_matches_training
   COMMAND ${CMAKE_COMMAND} -DCCGE=$<TARGET_FILE:ccge> -DRUN=${_train_dir}/waypoints
           -DTASK=waypoints -DEPISODES=5
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/eval_matches_training.cmake)
+# The same for best_policy.bin and the evaluation that chose it (summary.json best_policy.step).
+add_test(NAME ccge_eval_best_matches_training
+  COMMAND ${CMAKE_COMMAND} -DCCGE=$<TARGET_FILE:ccge> -DRUN=${_train_dir}/waypoints
+          -DTASK=waypoints -DEPISODES=5 -DWHICH=best
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/eval_matches_training.cmake)
 add_test(NAME ccge_eval_rejects_wrong_task
   COMMAND ccge eval --task hover --policy ${_train_dir}/waypoints)
 add_test(NAME ccge_eval_rejects_missing_policy
   COMMAND ccge eval --task waypoints --policy ${_train_dir}/no-such-run)
-set_tests_properties(ccge_eval_matches_training ccge_eval_rejects_wrong_task PROPERTIES
-  FIXTURES_REQUIRED ccge_train_runs)
+set_tests_properties(ccge_eval_matches_training ccge_eval_best_matches_training
+  ccge_eval_rejects_wrong_task PROPERTIES FIXTURES_REQUIRED ccge_train_runs)
 # (The message is checked, not just a failing exit: a missing file must not pass for a shape
 # mismatch.)
 set_tests_properties(ccge_eval_rejects_wrong_task PROPERTIES
@@ -110,6 +121,13 @@ if(CCGE_SYSTEM_PYTHON)
             ${_train_dir}/learning.png ${_train_dir}/waypoints --oracle-level 3.0)
   set_tests_properties(ccge_plot_learning PROPERTIES FIXTURES_REQUIRED ccge_train_runs
     PASS_REGULAR_EXPRESSION "wrote .*learning.png")
+  # A checkpoint from before best-policy tracking (run state version 1) still resumes; a
+  # damaged best-policy record is refused.
+  add_test(NAME ccge_train_resume_checkpoint_v1
+    COMMAND ${CCGE_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/checkpoint_v1_resume.py
+            $<TARGET_FILE:ccge> ${_train_dir}/checkpoint-v1)
+  set_tests_properties(ccge_train_resume_checkpoint_v1 PROPERTIES
+    PASS_REGULAR_EXPRESSION "checkpoint version 1 resume: PASS")
   # The results table and comparisons of docs/results.md, on hand-made runs.
   add_test(NAME summarize_results
     COMMAND ${CCGE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/test_summarize_results.py)

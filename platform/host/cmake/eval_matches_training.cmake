@@ -1,17 +1,29 @@
-# ctest: `ccge eval` of a finished run's policy.bin reproduces the run's last evaluation.
+# ctest: `ccge eval` of a finished run's saved policy reproduces the evaluation it came from.
 #   cmake -DCCGE=<ccge> -DRUN=<run directory> -DTASK=<task> -DEPISODES=<its --eval-episodes>
-#         -P eval_matches_training.cmake
-# The run must have evaluated at its last step (the policy it exported). Return, targets,
-# crash rate and length of the policy on the same EPISODES episodes must equal eval.csv's last
-# row exactly (both are printed with %.9g): same episodes, same network, same arithmetic.
+#         [-DWHICH=best] -P eval_matches_training.cmake
+# By default the policy is policy.bin and the evaluation eval.csv's last row (the run must have
+# evaluated at its last step, the policy it exported); with WHICH=best it is best_policy.bin
+# and the row of the step summary.json names for it. Return, targets, crash rate and length of
+# the policy on the same EPISODES episodes must equal that row exactly (both are printed with
+# %.9g): same episodes, same network, same arithmetic.
 foreach(v CCGE RUN TASK EPISODES)
   if(NOT DEFINED ${v})
     message(FATAL_ERROR "eval_matches_training.cmake: -D${v}=... is required")
   endif()
 endforeach()
+if(WHICH STREQUAL "best")
+  set(policy_file ${RUN}/best_policy.bin)
+  file(READ ${RUN}/summary.json run_summary)
+  string(JSON best_step GET "${run_summary}" best_policy step)
+  if(best_step STREQUAL "null" OR NOT EXISTS ${policy_file})
+    message(FATAL_ERROR "the run names no best policy, or ${policy_file} is missing")
+  endif()
+else()
+  set(policy_file ${RUN}/policy.bin)
+endif()
 set(json ${RUN}/eval-check.json)
 file(REMOVE ${json})
-execute_process(COMMAND ${CCGE} eval --task ${TASK} --policy ${RUN} --episodes ${EPISODES}
+execute_process(COMMAND ${CCGE} eval --task ${TASK} --policy ${policy_file} --episodes ${EPISODES}
                         --json ${json}
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
@@ -22,9 +34,21 @@ file(READ ${json} summary)
 string(REGEX MATCH "\"policy\": {[^}]*}" policy "${summary}")
 file(STRINGS ${RUN}/eval.csv lines)
 list(GET lines 0 header)
-list(GET lines -1 last)
 string(REPLACE "," ";" names "${header}")
-string(REPLACE "," ";" values "${last}")
+list(GET lines -1 row)
+if(WHICH STREQUAL "best")
+  set(row "")
+  foreach(line IN LISTS lines)
+    if(line MATCHES "^${best_step},")
+      set(row "${line}")
+    endif()
+  endforeach()
+  if(row STREQUAL "")
+    message(FATAL_ERROR "eval.csv has no row at the best policy's step ${best_step}")
+  endif()
+  message(STATUS "best policy: step ${best_step}")
+endif()
+string(REPLACE "," ";" values "${row}")
 foreach(field mean_return mean_targets crash_rate mean_length)
   list(FIND names ${field} i)
   if(i LESS 0)
@@ -35,7 +59,7 @@ foreach(field mean_return mean_targets crash_rate mean_length)
   string(REGEX MATCH "\"${field}\": ([^,\n]*)" m "${policy}")
   set(got "${CMAKE_MATCH_1}")
   if(NOT got STREQUAL want)
-    message(FATAL_ERROR "${field}: ccge eval gives ${got}, the run's last evaluation ${want}")
+    message(FATAL_ERROR "${field}: ccge eval gives ${got}, the run's evaluation ${want}")
   endif()
   message(STATUS "${field}: ${got} (the same as eval.csv)")
 endforeach()

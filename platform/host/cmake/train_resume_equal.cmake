@@ -3,7 +3,8 @@
 #         -DSPLIT=<steps of the first half> -DCKPT=<checkpoint every> -P train_resume_equal.cmake
 # Run A trains STEPS steps uninterrupted; run B trains SPLIT steps, then resumes to STEPS;
 # run C trains STEPS with a single evaluation (evaluations must not touch the training).
-# policy.bin, policy.hpp and episodes.csv must be identical, and eval.csv identical but for
+# policy.bin, policy.hpp, best_policy.bin, best_policy.hpp and episodes.csv must be identical
+# (the best policy survives the resume in the checkpoint), and eval.csv identical but for
 # its timing columns; `ccge export` of A's checkpoint must reproduce A's policy when A ended
 # on an episode boundary (EXPORT_EQUAL).
 foreach(v CCGE DIR TASK ALGO STEPS SPLIT CKPT)
@@ -39,6 +40,8 @@ endfunction()
 
 same("policy.bin, resumed" ${DIR}/a/policy.bin ${DIR}/b/policy.bin)
 same("policy.hpp, resumed" ${DIR}/a/policy.hpp ${DIR}/b/policy.hpp)
+same("best_policy.bin, resumed" ${DIR}/a/best_policy.bin ${DIR}/b/best_policy.bin)
+same("best_policy.hpp, resumed" ${DIR}/a/best_policy.hpp ${DIR}/b/best_policy.hpp)
 same("episodes.csv, resumed" ${DIR}/a/episodes.csv ${DIR}/b/episodes.csv)
 same("policy.bin, one evaluation" ${DIR}/a/policy.bin ${DIR}/c/policy.bin)
 

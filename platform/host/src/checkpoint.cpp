@@ -119,7 +119,8 @@ std::size_t run_fixed_bytes() {
 }  // namespace
 
 std::vector<std::uint8_t> encode_run(const RunSettings& settings, const RunState& state) {
-  const std::size_t size = 4 + run_fixed_bytes() + 4 + state.rows.size() * kRowBytes;
+  const std::size_t size = 4 + run_fixed_bytes() + 4 + state.rows.size() * kRowBytes + 8 + 8 + 4 +
+                           state.best_policy.size();
   std::vector<std::uint8_t> out(size);
   ByteWriter w(out.data(), out.size());
   w.put(kRunStateVersion);
@@ -127,6 +128,10 @@ std::vector<std::uint8_t> encode_run(const RunSettings& settings, const RunState
   w.put(static_cast<std::uint32_t>(state.rows.size()));
   for (const EvalRow& row : state.rows)
     for_each_field(row, [&w](const char*, const auto& v) { w.put(v); });
+  w.put(state.best_tracked_from_step);
+  w.put(state.best_step);
+  w.put(static_cast<std::uint32_t>(state.best_policy.size()));
+  if (!state.best_policy.empty()) w.put_bytes(state.best_policy.data(), state.best_policy.size());
   return out;
 }
 
@@ -134,8 +139,8 @@ std::string decode_run(const std::uint8_t* data, std::size_t size, RunSettings& 
   ByteReader r(data, size);
   std::uint32_t version = 0;
   if (!r.get(version)) return "run state truncated";
-  if (version != kRunStateVersion)
-    return "run state version " + std::to_string(version) + " (this ccge reads " +
+  if (version != 1 && version != kRunStateVersion)
+    return "run state version " + std::to_string(version) + " (this ccge reads 1 to " +
            std::to_string(kRunStateVersion) + ")";
   bool ok = true;
   for_each_run_field(s, st, [&](auto& v) { ok = ok && get_field(r, v); });
@@ -150,12 +155,36 @@ std::string decode_run(const std::uint8_t* data, std::size_t size, RunSettings& 
       st.next_eval_step < 1 || st.next_checkpoint_step < 0 || st.sessions < 1)
     return "run state holds an invalid schedule";
   if (const char* e = s.training.error()) return std::string("run state: ") + e;
-  if (r.remaining() != static_cast<std::size_t>(rows) * kRowBytes)
+  const std::size_t row_bytes = static_cast<std::size_t>(rows) * kRowBytes;
+  if (version == 1 ? r.remaining() != row_bytes : r.remaining() < row_bytes + 8 + 8 + 4)
     return "run state length does not match its " + std::to_string(rows) + " evaluation rows";
   st.rows.assign(rows, EvalRow{});
   for (EvalRow& row : st.rows) for_each_field(row, [&r](const char*, auto& v) { r.get(v); });
   for (std::size_t i = 1; i < st.rows.size(); ++i)
     if (st.rows[i].step <= st.rows[i - 1].step) return "run state rows are out of order";
+  st.best_policy.clear();
+  if (version == 1) {  // before best-policy tracking: the caller starts it at the resume
+    st.best_tracked_from_step = -1;
+    st.best_step = -1;
+    return {};
+  }
+  std::uint32_t best_bytes = 0;
+  r.get(st.best_tracked_from_step);
+  r.get(st.best_step);
+  r.get(best_bytes);
+  if (r.remaining() != best_bytes) return "run state length does not match its best policy";
+  if (st.best_tracked_from_step < 0 || (st.best_step < 0) != (best_bytes == 0))
+    return "run state holds an invalid best policy record";
+  if (st.best_step >= 0) {
+    // The best policy's step is one of the evaluations considered.
+    bool found = false;
+    for (const EvalRow& row : st.rows)
+      found = found || (static_cast<std::int64_t>(row.step) == st.best_step &&
+                        st.best_step >= st.best_tracked_from_step);
+    if (!found) return "run state's best policy names no evaluation it holds";
+    st.best_policy.resize(best_bytes);
+    r.get_bytes(st.best_policy.data(), best_bytes);
+  }
   return {};
 }
 

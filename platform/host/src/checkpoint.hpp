@@ -15,7 +15,11 @@
 // Run state: run format version u32, the run's settings (task, algo, sizes, seed, total steps,
 // evaluation and checkpoint schedule, the training-loop configuration), then where the run is
 // (next evaluation and checkpoint step, episodes logged, time so far) and every evaluation row
-// so far, so that eval.csv can be rewritten exactly.
+// so far, so that eval.csv can be rewritten exactly; then (version 2) the best evaluation's
+// policy: the step evaluations were considered from i64, its step i64 (-1: none), and
+// u32 length + ccge::nn::save() bytes of the actor at that evaluation (best_policy.bin).
+// Version 1 (no best policy) is still read: best_tracked_from_step comes back as -1 and the
+// session tracks the best from the checkpoint's step on.
 #pragma once
 
 #include <cstddef>
@@ -38,7 +42,7 @@ const char* uncertainty_name(rl::Uncertainty u) noexcept;  // explicit, implicit
 
 inline constexpr char kCheckpointMagic[8] = {'C', 'C', 'G', 'E', '-', 'C', 'K', 'P'};
 inline constexpr std::uint32_t kCheckpointVersion = 1;
-inline constexpr std::uint32_t kRunStateVersion = 1;
+inline constexpr std::uint32_t kRunStateVersion = 2;
 inline constexpr std::size_t kDescriptorBytes = 4 + 6 * 4 + 4 + 2 * 8;
 
 struct Descriptor {
@@ -124,6 +128,11 @@ struct RunState {
   double wall_time_s = 0;
   std::uint32_t sessions = 1;  // 1 + number of resumes
   std::vector<EvalRow> rows;
+  // The best evaluation's actor (the bytes of best_policy.bin), among the rows at or after
+  // best_tracked_from_step; best_step -1 and no bytes while there is none.
+  std::int64_t best_tracked_from_step = 0;
+  std::int64_t best_step = -1;
+  std::vector<std::uint8_t> best_policy;
 };
 
 std::vector<std::uint8_t> encode_run(const RunSettings& settings, const RunState& state);

@@ -28,6 +28,7 @@ struct EvalOptions {
   std::string task = "waypoints";
   std::string policy;  // policy.bin, or the run directory holding it
   int episodes = 100;
+  int first_episode = 0;  // evaluation episodes first_episode .. first_episode + episodes - 1
   bool no_oracle = false;
   std::string json;  // optional: the summary as JSON (written atomically)
 };
@@ -41,9 +42,9 @@ struct Flown {
 };
 
 template <typename Env, typename Act, typename BeforeEpisode>
-Flown fly_episodes(Env& env, int episodes, Act&& act, BeforeEpisode&& before_episode) {
+Flown fly_episodes(Env& env, int first, int episodes, Act&& act, BeforeEpisode&& before_episode) {
   Flown f;
-  for (int i = 0; i < episodes; ++i) {
+  for (int i = first; i < first + episodes; ++i) {
     before_episode();
     const train::EpisodeOutcome e = train::run_eval_episode(env, i, act);
     f.targets.push_back(e.targets_reached);
@@ -100,24 +101,32 @@ int evaluate_policy(const EvalOptions& o, const std::string& path,
   auto env = Task::make_env();
   const bool with_oracle = Task::kHasOracle && !o.no_oracle;
   const bool with_targets = Task::kId == train::TaskId::Waypoints;  // as ccge train reports
-  std::printf(
-      "ccge eval: %s (%s, hidden %d), %d evaluation episodes (ccge train evaluates the first "
-      "--eval-episodes of them)\n",
-      path.c_str(), train::task_name(Task::kId), Hidden, o.episodes);
+  if (o.first_episode == 0)
+    std::printf(
+        "ccge eval: %s (%s, hidden %d), %d evaluation episodes (ccge train evaluates the first "
+        "--eval-episodes of them)\n",
+        path.c_str(), train::task_name(Task::kId), Hidden, o.episodes);
+  else
+    std::printf(
+        "ccge eval: %s (%s, hidden %d), evaluation episodes %d to %d (ccge train evaluates "
+        "episodes 0 to --eval-episodes - 1)\n",
+        path.c_str(), train::task_name(Task::kId), Hidden, o.first_episode,
+        o.first_episode + o.episodes - 1);
   Json j;
   j.str("tool", "ccge eval");
   j.str("task", train::task_name(Task::kId));
   j.str("policy_file", path);
   j.integer("hidden", Hidden);
   j.integer("episodes", o.episodes);
+  j.integer("first_episode", o.first_episode);
   j.uinteger("episode_seed_base", train::kEvalSeedBase);
   const Flown mine = fly_episodes(
-      *env, o.episodes, [&](const float* obs) { return policy->act(obs); }, [] {});
+      *env, o.first_episode, o.episodes, [&](const float* obs) { return policy->act(obs); }, [] {});
   report("policy", mine, with_targets, j);
   if (with_oracle) {
     auto oracle = Task::make_oracle(true);
     const Flown pid = fly_episodes(
-        *env, o.episodes, [&](const float* obs) { return oracle->step(obs); },
+        *env, o.first_episode, o.episodes, [&](const float* obs) { return oracle->step(obs); },
         [&] { oracle->reset(); });
     report("oracle", pid, with_targets, j);
     // Paired over the same episodes: the spread of the differences, not of each controller.
@@ -162,11 +171,8 @@ int evaluate_task(const EvalOptions& o, const std::string& path,
                   const std::vector<std::uint8_t>& bytes) {
   using Env = typename Task::Env;
   int rc = -1;  // -1: no width matched yet
-  std::string widths;
   auto try_width = [&]<int Hidden>() {
     using Policy = rl::DeterministicPolicy<float, Env::kObservationSize, Env::kActionSize, Hidden>;
-    if (widths.find(" " + std::to_string(Hidden) + ",") == std::string::npos)
-      widths += " " + std::to_string(Hidden) + ",";
     if (rc >= 0) return;
     auto policy = std::make_unique<Policy>();
     const nn::LoadError e = nn::load(policy->net(), bytes.data(), bytes.size());
@@ -181,12 +187,12 @@ int evaluate_task(const EvalOptions& o, const std::string& path,
     (try_width.template operator()<P::kHidden>(), ...);
   }(train::SupportedSizes{});
   if (rc < 0) {
-    widths.pop_back();  // the last comma
     std::fprintf(stderr,
-                 "ccge eval: refusing '%s': not a %s policy (observation %d, action %d, hidden%s): "
-                 "%s\n",
+                 "ccge eval: refusing '%s': not a %s policy (observation %d, action %d, hidden "
+                 "%s): %s\n",
                  path.c_str(), train::task_name(Task::kId), Env::kObservationSize, Env::kActionSize,
-                 widths.c_str(), nn::describe(nn::LoadError::ShapeMismatch));
+                 train::supported_hidden_text().c_str(),
+                 nn::describe(nn::LoadError::ShapeMismatch));
     rc = 1;
   }
   return rc;
@@ -202,9 +208,15 @@ CLI::App* add_eval_command(CLI::App& app) {
       "oracle on the same episodes");
   c->add_option("--task", o.task, "waypoints, hover or pendulum")
       ->check(CLI::IsMember({"waypoints", "hover", "pendulum"}));
-  c->add_option("--policy", o.policy, "policy.bin (or the run directory holding it)")->required();
+  c->add_option("--policy", o.policy,
+                "policy.bin or best_policy.bin (or the run directory: its policy.bin)")
+      ->required();
   c->add_option("--episodes", o.episodes, "evaluation episodes (the first ones are ccge train's)")
       ->check(CLI::Range(1, 100000));
+  c->add_option("--first-episode", o.first_episode,
+                "start at this evaluation episode: with --first-episode E, where E is the run's "
+                "--eval-episodes, none of the episodes that chose best_policy.bin is flown")
+      ->check(CLI::Range(0, 1000000));
   c->add_flag("--no-oracle", o.no_oracle, "do not fly the oracle");
   c->add_option("--json", o.json, "also write the summary to this JSON file");
   return c;

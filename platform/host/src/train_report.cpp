@@ -15,6 +15,22 @@ namespace ccge::host::train {
 
 namespace {
 
+// A step, or null where it is negative (none).
+void step_or_null(Json& j, const char* key, std::int64_t step) {
+  if (step >= 0)
+    j.integer(key, step);
+  else
+    j.null(key);
+}
+
+// Whether evaluation a ranks above b (best_row's order).
+bool ranks_above(const EvalRow& a, const EvalRow& b, bool targets_task) {
+  if (targets_task)
+    return a.mean_targets > b.mean_targets ||
+           (a.mean_targets == b.mean_targets && a.mean_return > b.mean_return);
+  return a.mean_return > b.mean_return;
+}
+
 void row_json(Json& j, const std::string& name, const EvalRow* row) {
   if (row == nullptr) {
     j.null(name);
@@ -159,19 +175,13 @@ void Progress::finish() {
   drawn_ = false;
 }
 
-const EvalRow* best_row(const std::vector<EvalRow>& rows, bool targets_task) {
+const EvalRow* best_row(const std::vector<EvalRow>& rows, bool targets_task,
+                        std::int64_t from_step) {
   const EvalRow* best = nullptr;
-  for (const EvalRow& r : rows) {
-    if (best == nullptr) {
+  for (const EvalRow& r : rows)
+    if (static_cast<std::int64_t>(r.step) >= from_step &&
+        (best == nullptr || ranks_above(r, *best, targets_task)))
       best = &r;
-      continue;
-    }
-    const bool better =
-        targets_task ? (r.mean_targets > best->mean_targets ||
-                        (r.mean_targets == best->mean_targets && r.mean_return > best->mean_return))
-                     : r.mean_return > best->mean_return;
-    if (better) best = &r;
-  }
   return best;
 }
 
@@ -223,10 +233,7 @@ std::string summary_json(const SummaryInfo& i) {
   j.end();
   j.integer("steps_done", i.steps_done);
   j.uinteger("sessions", i.sessions);
-  if (i.resumed_from >= 0)
-    j.integer("resumed_from_step", i.resumed_from);
-  else
-    j.null("resumed_from_step");
+  step_or_null(j, "resumed_from_step", i.resumed_from);
   j.num("wall_time_s", i.wall_time_s);
   j.num("train_time_s", i.train_time_s);
   j.num("steps_per_second", i.session_steps_per_second);
@@ -267,13 +274,16 @@ std::string summary_json(const SummaryInfo& i) {
   j.str("eval_csv", i.eval_csv);
   j.str("episodes_csv", i.episodes_csv);
   j.str("checkpoint", i.checkpoint);
-  if (i.checkpoint_step >= 0)
-    j.integer("checkpoint_step", i.checkpoint_step);
-  else
-    j.null("checkpoint_step");
+  step_or_null(j, "checkpoint_step", i.checkpoint_step);
   j.str("policy_bin", i.policy_bin);
   j.str("policy_hpp", i.policy_hpp);
   j.str("plot", i.plot_command);
+  j.end();
+  j.begin("best_policy");
+  step_or_null(j, "step", i.best_policy_step);
+  j.integer("tracked_from_step", i.best_tracked_from_step);
+  j.str("policy_bin", i.best_policy_bin);
+  j.str("policy_hpp", i.best_policy_hpp);
   j.end();
   return j.done();
 }

@@ -85,11 +85,18 @@ struct SummaryInfo {
   double session_steps_per_second = 0;
   std::uint32_t sessions = 1;
   std::string dir, eval_csv, episodes_csv, checkpoint, policy_bin, policy_hpp, plot_command;
+  // The best evaluation's policy (best_policy.bin/.hpp): its step (-1: none yet) and the step
+  // from which evaluations were considered (0, or where a run resumed from a checkpoint that
+  // predates best-policy tracking).
+  std::int64_t best_policy_step = -1, best_tracked_from_step = 0;
+  std::string best_policy_bin, best_policy_hpp;
   const RuntimeReport* runtime = nullptr;
 };
 std::string summary_json(const SummaryInfo& info);
 
-// The row that ranks best: most targets (then return) on target tasks, else highest return.
-const EvalRow* best_row(const std::vector<EvalRow>& rows, bool targets_task);
+// The row that ranks best among the rows at or after from_step: most targets (then the highest
+// return) on target tasks, else the highest return; the first of equals.
+const EvalRow* best_row(const std::vector<EvalRow>& rows, bool targets_task,
+                        std::int64_t from_step = 0);
 
 }  // namespace ccge::host::train

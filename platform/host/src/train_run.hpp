@@ -28,19 +28,19 @@
 
 namespace ccge::host::train {
 
-// DIR/policy.bin (ccge::nn::save of the actor) and DIR/policy.hpp (policy_export.hpp).
-template <typename LearnerT>
-std::string write_policy_files(const LearnerT& learner, const std::string& dir,
+// DIR/STEM.bin (ccge::nn::save of the actor) and DIR/STEM.hpp (policy_export.hpp): "policy"
+// for the run's last policy, "best_policy" for its best evaluation's.
+template <typename Actor>
+std::string write_policy_files(const Actor& actor, const std::string& dir, const char* stem,
                                const std::string& source) {
-  using Actor = typename LearnerT::Actor;
   std::vector<std::uint8_t> blob(nn::serialized_size<Actor>());
-  if (nn::save(learner.actor(), blob.data(), blob.size()) != blob.size())
-    return "cannot serialise the actor";
-  if (std::string e = write_file_atomic(dir + "/policy.bin", blob.data(), blob.size()); !e.empty())
+  if (nn::save(actor, blob.data(), blob.size()) != blob.size()) return "cannot serialise the actor";
+  const std::string base = dir + "/" + stem;
+  if (std::string e = write_file_atomic(base + ".bin", blob.data(), blob.size()); !e.empty())
     return e;
   PolicyHeaderOptions options;
   options.source = source;
-  return write_file_atomic(dir + "/policy.hpp", policy_header(learner.actor(), options));
+  return write_file_atomic(base + ".hpp", policy_header(actor, options));
 }
 
 template <typename Task, int Hidden, int Batch>
@@ -49,6 +49,7 @@ class Session {
   using Env = typename Task::Env;
   using Oracle = typename Task::Oracle;
   using LearnerT = rl::Learner<float, Env::kObservationSize, Env::kActionSize, Hidden, Batch>;
+  using Actor = typename LearnerT::Actor;
   using Loop = rl::TrainingLoop<Env, Oracle, LearnerT, kReplayCapacity>;
   using TwoCore = TwoCoreTraining<Loop>;
   using Clock = std::chrono::steady_clock;
@@ -114,6 +115,13 @@ class Session {
     if (const auto e = learner_->load(v.learner, v.learner_size); e != LearnerT::LoadError::Ok)
       return refuse(std::string("learner state: ") + LearnerT::describe(e));
     if (!loop_->load(v.loop, v.loop_size)) return refuse("training-loop state is malformed");
+    if (state_.best_step >= 0) {
+      best_actor_ = std::make_unique<Actor>();
+      if (const nn::LoadError e =
+              nn::load(*best_actor_, state_.best_policy.data(), state_.best_policy.size());
+          e != nn::LoadError::Ok)
+        return refuse(std::string("the best policy: ") + nn::describe(e));
+    }
     const rl::LearnerConfig& c = learner_->config();
     if (loop_->env_steps() != d.env_steps || loop_->episodes() != d.episodes ||
         c.oracle != d.oracle_use || c.uncertainty != d.uncertainty)
@@ -232,11 +240,13 @@ class Session {
         return false;
       }
       if (!warning.empty()) std::fprintf(stderr, "ccge train: warning: %s\n", warning.c_str());
+      if (!restore_best_policy()) return false;
     } else {
       if (fs::exists(checkpoint_path_, ec))
         std::fprintf(stderr, "ccge train: note: '%s' held a run; starting a new one there\n",
                      dir.c_str());
-      for (const char* stale : {"/checkpoint.bin", "/policy.bin", "/policy.hpp", "/summary.json"})
+      for (const char* stale : {"/checkpoint.bin", "/policy.bin", "/policy.hpp", "/best_policy.bin",
+                                "/best_policy.hpp", "/summary.json"})
         fs::remove(dir + stale, ec);
       if (!write_text(episodes_path_, kEpisodesHeader)) return false;
     }
@@ -259,6 +269,62 @@ class Session {
   }
 
   bool write_eval_csv() { return write_text(eval_path_, eval_csv(state_.rows)); }
+
+  // ---------------------------------------------------------------------------------------
+  // The best evaluation's policy: kept in the run state (so in every checkpoint) and on disk
+  // as best_policy.bin/.hpp, which always hold the policy of the run state's best_step.
+
+  std::string best_source() const {
+    return "ccge train (" + std::string(task_name(Task::kId)) + ", " + algo_name(settings_.algo) +
+           ", seed " + std::to_string(settings_.seed) + ", best evaluation at step " +
+           std::to_string(state_.best_step) + ")";
+  }
+
+  // On resume: best_policy.bin/.hpp are rewritten from the checkpoint (a later session may
+  // have written a best that this checkpoint does not hold), or removed when it holds none.
+  // load_checkpoint() has validated the checkpoint's best policy into best_actor_.
+  bool restore_best_policy() {
+    std::error_code ec;
+    if (state_.best_tracked_from_step < 0) {  // run state version 1
+      state_.best_tracked_from_step = static_cast<std::int64_t>(loop_->env_steps());
+      std::printf(
+          "ccge train: note: the checkpoint predates best-policy tracking; best_policy.bin will "
+          "hold the best evaluation from step %lld on\n",
+          static_cast<long long>(state_.best_tracked_from_step));
+    }
+    if (state_.best_step < 0) {
+      for (const char* stale : {"/best_policy.bin", "/best_policy.hpp"})
+        std::filesystem::remove(req_.out + stale, ec);
+      return true;
+    }
+    const std::string e = write_policy_files(*best_actor_, req_.out, "best_policy", best_source());
+    best_actor_.reset();
+    if (!e.empty()) {
+      std::fprintf(stderr, "ccge train: %s\n", e.c_str());
+      return false;
+    }
+    return true;
+  }
+
+  // After an evaluation (learner at rest): when it ranks above every earlier one considered,
+  // its policy becomes the best.
+  void keep_if_best() {
+    const EvalRow& row = state_.rows.back();
+    if (best_row(state_.rows, Task::kId == TaskId::Waypoints, state_.best_tracked_from_step) !=
+        &row)
+      return;
+    std::vector<std::uint8_t> blob(nn::serialized_size<Actor>());
+    if (nn::save(learner_->actor(), blob.data(), blob.size()) != blob.size()) {
+      std::fprintf(stderr, "\nccge train: cannot serialise the best policy\n");
+      return;  // the previous best stays
+    }
+    state_.best_policy = std::move(blob);
+    state_.best_step = static_cast<std::int64_t>(row.step);
+    if (std::string e =
+            write_policy_files(learner_->actor(), req_.out, "best_policy", best_source());
+        !e.empty())
+      std::fprintf(stderr, "\nccge train: best policy not written: %s\n", e.c_str());
+  }
 
   void log_episode() {
     const rl::EpisodeSummary& e = loop_->last_episode();
@@ -360,6 +426,7 @@ class Session {
     const auto t0 = Clock::now();
     LearnerAtRest at_rest(two_core_.get());
     state_.rows.push_back(evaluate());
+    keep_if_best();
     write_eval_csv();
     write_summary(false);
     overhead_s_ += seconds_since(t0);
@@ -431,7 +498,8 @@ class Session {
     session_start_ = Clock::now();
     buffer_.reserve(checkpoint_layout(LearnerT::kStateBytes,
                                       Loop::state_bytes(settings_.replay_in_checkpoint),
-                                      4096 + (static_cast<std::size_t>(total / k) + 4) * 256)
+                                      4096 + (static_cast<std::size_t>(total / k) + 4) * 256 +
+                                          nn::serialized_size<Actor>())
                         .total);
     // The start is an episode boundary: it is the final checkpoint if no other comes.
     const auto t_start = Clock::now();
@@ -491,7 +559,8 @@ class Session {
     const std::string source =
         "ccge train (" + std::string(task_name(Task::kId)) + ", " + algo_name(settings_.algo) +
         ", seed " + std::to_string(settings_.seed) + ", step " + std::to_string(done) + ")";
-    if (std::string e = write_policy_files(*learner_, req_.out, source); !e.empty()) {
+    if (std::string e = write_policy_files(learner_->actor(), req_.out, "policy", source);
+        !e.empty()) {
       std::fprintf(stderr, "ccge train: policy export failed: %s\n", e.c_str());
       return 1;
     }
@@ -523,6 +592,10 @@ class Session {
     i.policy_bin = req_.out + "/policy.bin";
     i.policy_hpp = req_.out + "/policy.hpp";
     i.plot_command = plot_command();
+    i.best_policy_step = state_.best_step;
+    i.best_tracked_from_step = state_.best_tracked_from_step;
+    i.best_policy_bin = req_.out + "/best_policy.bin";
+    i.best_policy_hpp = req_.out + "/best_policy.hpp";
     fill_runtime_report();
     i.runtime = &runtime_report_;
     return write_text(summary_path_, summary_json(i));
@@ -552,6 +625,14 @@ class Session {
                   req_.out.c_str());
     std::printf("  policy        %s/policy.bin, %s/policy.hpp\n", req_.out.c_str(),
                 req_.out.c_str());
+    if (state_.best_step >= 0) {
+      std::printf("  best policy   %s/best_policy.bin, %s/best_policy.hpp (step %lld",
+                  req_.out.c_str(), req_.out.c_str(), static_cast<long long>(state_.best_step));
+      if (state_.best_tracked_from_step > 0)
+        std::printf("; best of the evaluations from step %lld on",
+                    static_cast<long long>(state_.best_tracked_from_step));
+      std::printf(")\n");
+    }
     std::printf("  summary       %s\n", summary_path_.c_str());
     std::printf("  plot          %s\n", plot_command().c_str());
   }
@@ -581,7 +662,8 @@ class Session {
   std::unique_ptr<Oracle> oracle_;
   std::unique_ptr<LearnerT> learner_;
   std::unique_ptr<Loop> loop_;
-  std::unique_ptr<LearnerT> policy_;  // two-core: the acting copy
+  std::unique_ptr<LearnerT> policy_;   // two-core: the acting copy
+  std::unique_ptr<Actor> best_actor_;  // resume: the checkpoint's best policy, until written
   std::unique_ptr<TwoCore> two_core_;
   std::unique_ptr<Pacer> pacer_;
   ThreadSetup control_setup_{};
@@ -632,7 +714,7 @@ int export_sized(const CheckpointView& v, const std::string& out) {
   const std::string source = "ccge export (" + std::string(task_name(Task::kId)) + ", " +
                              algo_name(v.descriptor.algo) + ", step " +
                              std::to_string(v.descriptor.env_steps) + ")";
-  if (std::string e = write_policy_files(*learner, out, source); !e.empty()) {
+  if (std::string e = write_policy_files(learner->actor(), out, "policy", source); !e.empty()) {
     std::fprintf(stderr, "ccge export: %s\n", e.c_str());
     return 1;
   }

@@ -17,9 +17,15 @@ struct NetSizes {
 template <typename... Pairs>
 struct SizeList {};
 
-// The first pair is the default.
+// The first pair is the default. CCGE_REDUCED_TRAIN_SIZES (CMake option of the same name, on
+// in the sanitizer presets) keeps two pairs: the sanitizers check the same template code at
+// a fraction of the compile time, and the tests use the default pair.
+#ifdef CCGE_REDUCED_TRAIN_SIZES
+using SupportedSizes = SizeList<NetSizes<64, 64>, NetSizes<128, 256>>;
+#else
 using SupportedSizes = SizeList<NetSizes<64, 64>, NetSizes<128, 128>, NetSizes<128, 256>,
                                 NetSizes<128, 512>, NetSizes<256, 256>>;
+#endif
 inline constexpr int kDefaultHidden = 64;
 inline constexpr int kDefaultBatch = 64;
 
@@ -46,6 +52,20 @@ inline std::string supported_sizes_text() {
     ((out +=
       (out.empty() ? "" : ", ") + std::to_string(P::kHidden) + "/" + std::to_string(P::kBatch)),
      ...);
+  }(SupportedSizes{}, s);
+  return s;
+}
+
+// "64, 128, 256": the hidden widths, each once, in list order.
+inline std::string supported_hidden_text() {
+  std::string s;
+  []<typename... P>(SizeList<P...>, std::string& out) {
+    constexpr int widths[] = {P::kHidden...};
+    for (std::size_t i = 0; i < sizeof...(P); ++i) {
+      bool seen = false;
+      for (std::size_t k = 0; k < i; ++k) seen = seen || widths[k] == widths[i];
+      if (!seen) out += (out.empty() ? "" : ", ") + std::to_string(widths[i]);
+    }
   }(SupportedSizes{}, s);
   return s;
 }

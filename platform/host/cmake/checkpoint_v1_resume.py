@@ -1,0 +1,125 @@
+"""ctest: a checkpoint written before best-policy tracking (run state version 1) still resumes.
+
+    python3 checkpoint_v1_resume.py <ccge> <dir>
+
+Trains Pendulum for 2000 steps, rewrites its checkpoint as a run-state-version-1 file (the best
+policy record removed, lengths and CRC-32 fixed), resumes it to 3000 steps and checks that the
+resumed run says it tracks the best policy from step 2000 on, and that best_policy.bin belongs
+to an evaluation at or after 2000. Before that, a version-2 file with a damaged best-policy
+record (a step that names no evaluation, or a policy whose own header is corrupt) is refused
+without touching the run directory.
+"""
+
+import json
+import os
+import shutil
+import struct
+import subprocess
+import sys
+import zlib
+
+DESCRIPTOR_BYTES = 48  # kDescriptorBytes in checkpoint.hpp
+HEADER = 8 + 4 + 4 + DESCRIPTOR_BYTES
+
+
+def fail(why):
+    print("FAIL: " + why)
+    sys.exit(1)
+
+
+def run(cmd, expect_rc=0):
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != expect_rc:
+        fail(f"{' '.join(cmd)} exited {p.returncode} (expected {expect_rc}):\n{p.stdout}\n{p.stderr}")
+    return p.stdout + p.stderr
+
+
+def blobs(data):
+    """(offset, length) of the learner, loop and run-state blobs."""
+    out, at = [], HEADER
+    for _ in range(3):
+        (n,) = struct.unpack_from("<Q", data, at)
+        out.append((at + 8, n))
+        at += 8 + n
+    if at != len(data) - 4:
+        fail("checkpoint blobs do not fill the file")
+    return out
+
+
+def rebuild(data, run_state):
+    (lo, ln), (po, pn), (ro, rn) = blobs(data)
+    body = bytearray(data[:ro - 8]) + struct.pack("<Q", len(run_state)) + run_state
+    return bytes(body) + struct.pack("<I", zlib.crc32(bytes(body)))
+
+
+def main():
+    ccge, d = sys.argv[1], sys.argv[2]
+    shutil.rmtree(d, ignore_errors=True)
+    run([ccge, "train", "--task", "pendulum", "--algo", "sac", "--steps", "2000",
+         "--eval-every", "1000", "--eval-episodes", "2", "--checkpoint-every", "1000",
+         "--out", d])
+    ckpt = os.path.join(d, "checkpoint.bin")
+    data = open(ckpt, "rb").read()
+    best = open(os.path.join(d, "best_policy.bin"), "rb").read()
+    (ro, rn) = blobs(data)[2]
+    state = data[ro:ro + rn]
+    (version,) = struct.unpack_from("<I", state, 0)
+    if version != 2:
+        fail(f"run state version {version}, expected 2")
+    # Version 2 ends with: tracked-from i64, best step i64, u32 length, the policy bytes.
+    tail = 8 + 8 + 4 + len(best)
+    tracked, step, n = struct.unpack_from("<qqI", state, len(state) - tail)
+    if tracked != 0 or n != len(best) or state[len(state) - len(best):] != best:
+        fail("the checkpoint's best policy record is not best_policy.bin")
+    print(f"version 2 checkpoint: best policy at step {step}, {n} bytes")
+
+    # A damaged record (its step names no evaluation) is refused; nothing changes.
+    bad = bytearray(state)
+    struct.pack_into("<q", bad, len(state) - tail + 8, step + 1)
+    open(ckpt, "wb").write(rebuild(data, bytes(bad)))
+    before = {f: open(os.path.join(d, f), "rb").read() for f in sorted(os.listdir(d))}
+    out = run([ccge, "train", "--resume", d, "--steps", "3000"], expect_rc=1)
+    if "best policy names no evaluation" not in out:
+        fail("a damaged best-policy record was not named:\n" + out)
+    after = {f: open(os.path.join(d, f), "rb").read() for f in sorted(os.listdir(d))}
+    if before != after:
+        fail("the refused resume changed the run directory")
+    print("damaged best-policy record: refused, directory unchanged")
+
+    # A best policy whose own header is damaged (the file's CRC-32 made to fit) is refused by
+    # the network loader before anything in the directory is touched.
+    bad = bytearray(state)
+    bad[len(state) - len(best) + 12] ^= 0xFF
+    open(ckpt, "wb").write(rebuild(data, bytes(bad)))
+    out = run([ccge, "train", "--resume", d, "--steps", "3000"], expect_rc=1)
+    if "cannot resume: the best policy" not in out:
+        fail("a damaged best policy was not named:\n" + out)
+    after = {f: open(os.path.join(d, f), "rb").read() for f in sorted(os.listdir(d))}
+    after.pop("checkpoint.bin")
+    before.pop("checkpoint.bin")
+    if before != after:
+        fail("the refused resume changed the run directory")
+    print("damaged best policy: refused, directory unchanged")
+
+    # Version 1: no record at all.
+    v1 = bytearray(state[:len(state) - tail])
+    struct.pack_into("<I", v1, 0, 1)
+    open(ckpt, "wb").write(rebuild(data, bytes(v1)))
+    out = run([ccge, "train", "--resume", d, "--steps", "3000"])
+    if "predates best-policy tracking" not in out or "from step 2000 on" not in out:
+        fail("the resumed version-1 run did not say where best-policy tracking starts:\n" + out)
+    summary = json.load(open(os.path.join(d, "summary.json")))
+    bp = summary["best_policy"]
+    if bp["tracked_from_step"] != 2000 or bp["step"] is None or bp["step"] < 2000:
+        fail(f"best_policy after the version-1 resume: {bp}")
+    steps = [int(line.split(",")[0]) for line in open(os.path.join(d, "eval.csv")).readlines()[1:]]
+    if bp["step"] not in steps:
+        fail(f"best policy step {bp['step']} is not an evaluation {steps}")
+    if not os.path.exists(os.path.join(d, "best_policy.bin")):
+        fail("best_policy.bin missing after the resume")
+    print(f"version 1 checkpoint: resumed, best policy at step {bp['step']} (tracked from 2000)")
+    print("checkpoint version 1 resume: PASS")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,5 +1,6 @@
 #include "checkpoint.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <type_traits>
 
@@ -177,11 +178,11 @@ std::string decode_run(const std::uint8_t* data, std::size_t size, RunSettings& 
     return "run state holds an invalid best policy record";
   if (st.best_step >= 0) {
     // The best policy's step is one of the evaluations considered.
-    bool found = false;
-    for (const EvalRow& row : st.rows)
-      found = found || (static_cast<std::int64_t>(row.step) == st.best_step &&
-                        st.best_step >= st.best_tracked_from_step);
-    if (!found) return "run state's best policy names no evaluation it holds";
+    const bool names_a_row = st.best_step >= st.best_tracked_from_step &&
+                             std::any_of(st.rows.begin(), st.rows.end(), [&](const EvalRow& row) {
+                               return static_cast<std::int64_t>(row.step) == st.best_step;
+                             });
+    if (!names_a_row) return "run state's best policy names no evaluation it holds";
     st.best_policy.resize(best_bytes);
     r.get_bytes(st.best_policy.data(), best_bytes);
   }

@@ -28,19 +28,32 @@
 
 namespace ccge::host::train {
 
-// DIR/STEM.bin (ccge::nn::save of the actor) and DIR/STEM.hpp (policy_export.hpp): "policy"
+// ccge::nn::save of the actor (the bytes of policy.bin); empty if it cannot be serialised.
+template <typename Actor>
+std::vector<std::uint8_t> serialize_actor(const Actor& actor) {
+  std::vector<std::uint8_t> blob(nn::serialized_size<Actor>());
+  if (nn::save(actor, blob.data(), blob.size()) != blob.size()) blob.clear();
+  return blob;
+}
+
+// DIR/STEM.bin (blob: serialize_actor(actor)) and DIR/STEM.hpp (policy_export.hpp): "policy"
 // for the run's last policy, "best_policy" for its best evaluation's.
 template <typename Actor>
-std::string write_policy_files(const Actor& actor, const std::string& dir, const char* stem,
+std::string write_policy_files(const Actor& actor, const std::vector<std::uint8_t>& blob,
+                               const std::string& dir, const char* stem,
                                const std::string& source) {
-  std::vector<std::uint8_t> blob(nn::serialized_size<Actor>());
-  if (nn::save(actor, blob.data(), blob.size()) != blob.size()) return "cannot serialise the actor";
+  if (blob.empty()) return "cannot serialise the actor";
   const std::string base = dir + "/" + stem;
   if (std::string e = write_file_atomic(base + ".bin", blob.data(), blob.size()); !e.empty())
     return e;
   PolicyHeaderOptions options;
   options.source = source;
   return write_file_atomic(base + ".hpp", policy_header(actor, options));
+}
+template <typename Actor>
+std::string write_policy_files(const Actor& actor, const std::string& dir, const char* stem,
+                               const std::string& source) {
+  return write_policy_files(actor, serialize_actor(actor), dir, stem, source);
 }
 
 template <typename Task, int Hidden, int Batch>
@@ -274,10 +287,13 @@ class Session {
   // The best evaluation's policy: kept in the run state (so in every checkpoint) and on disk
   // as best_policy.bin/.hpp, which always hold the policy of the run state's best_step.
 
-  std::string best_source() const {
+  // The policy headers' provenance line: "ccge train (waypoints, ccge, seed 1, <at>)".
+  std::string source_text(const std::string& at) const {
     return "ccge train (" + std::string(task_name(Task::kId)) + ", " + algo_name(settings_.algo) +
-           ", seed " + std::to_string(settings_.seed) + ", best evaluation at step " +
-           std::to_string(state_.best_step) + ")";
+           ", seed " + std::to_string(settings_.seed) + ", " + at + ")";
+  }
+  std::string best_source() const {
+    return source_text("best evaluation at step " + std::to_string(state_.best_step));
   }
 
   // On resume: best_policy.bin/.hpp are rewritten from the checkpoint (a later session may
@@ -297,7 +313,8 @@ class Session {
         std::filesystem::remove(req_.out + stale, ec);
       return true;
     }
-    const std::string e = write_policy_files(*best_actor_, req_.out, "best_policy", best_source());
+    const std::string e = write_policy_files(*best_actor_, state_.best_policy, req_.out,
+                                             "best_policy", best_source());
     best_actor_.reset();
     if (!e.empty()) {
       std::fprintf(stderr, "ccge train: %s\n", e.c_str());
@@ -313,15 +330,15 @@ class Session {
     if (best_row(state_.rows, Task::kId == TaskId::Waypoints, state_.best_tracked_from_step) !=
         &row)
       return;
-    std::vector<std::uint8_t> blob(nn::serialized_size<Actor>());
-    if (nn::save(learner_->actor(), blob.data(), blob.size()) != blob.size()) {
+    std::vector<std::uint8_t> blob = serialize_actor(learner_->actor());
+    if (blob.empty()) {
       std::fprintf(stderr, "\nccge train: cannot serialise the best policy\n");
       return;  // the previous best stays
     }
     state_.best_policy = std::move(blob);
     state_.best_step = static_cast<std::int64_t>(row.step);
-    if (std::string e =
-            write_policy_files(learner_->actor(), req_.out, "best_policy", best_source());
+    if (std::string e = write_policy_files(learner_->actor(), state_.best_policy, req_.out,
+                                           "best_policy", best_source());
         !e.empty())
       std::fprintf(stderr, "\nccge train: best policy not written: %s\n", e.c_str());
   }
@@ -556,10 +573,8 @@ class Session {
       record_evaluation(progress);
     progress.finish();
 
-    const std::string source =
-        "ccge train (" + std::string(task_name(Task::kId)) + ", " + algo_name(settings_.algo) +
-        ", seed " + std::to_string(settings_.seed) + ", step " + std::to_string(done) + ")";
-    if (std::string e = write_policy_files(learner_->actor(), req_.out, "policy", source);
+    if (std::string e = write_policy_files(learner_->actor(), req_.out, "policy",
+                                           source_text("step " + std::to_string(done)));
         !e.empty()) {
       std::fprintf(stderr, "ccge train: policy export failed: %s\n", e.c_str());
       return 1;

@@ -9,7 +9,8 @@
 # default 64x64 networks and batch 64).
 # Environment: RUNS, the configurations to run (default "ccge-explicit ccge-implicit sac");
 # TRAIN_FLAGS, more `ccge train` flags for every run, e.g. "--hidden 128 --batch 128"; PARALLEL,
-# the runs at a time (default 2, one per core).
+# the runs at a time (default 2, one per core); FIRST_SEED, the first seed (default 1: seeds
+# FIRST_SEED to FIRST_SEED + SEEDS - 1, so a sweep can be extended with more seeds).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-results/waypoints}
@@ -17,6 +18,8 @@ steps=${2:-500000}
 seeds=${3:-5}
 runs=${RUNS:-ccge-explicit ccge-implicit sac}
 train_flags=${TRAIN_FLAGS:-}
+first_seed=${FIRST_SEED:-1}
+last_seed=$((first_seed + seeds - 1))
 # The -march=native build: the AVX-512 kernels make the runs ~2x faster than the portable one.
 ccge=${CCGE:-./build/release-native/platform/host/ccge}
 if [ ! -x "$ccge" ]; then
@@ -25,7 +28,7 @@ if [ ! -x "$ccge" ]; then
 fi
 mkdir -p "$out"
 jobs=()
-for seed in $(seq 1 "$seeds"); do
+for seed in $(seq "$first_seed" "$last_seed"); do
   for run in $runs; do
     case "$run" in
       ccge-explicit) flags="--algo ccge --uncertainty explicit" ;;
@@ -42,7 +45,7 @@ printf '%s\n' "${jobs[@]}" | xargs -P "${PARALLEL:-2}" -I{} sh -c \
 # Each final policy on 100 evaluation episodes (the first 10 are the ones above), beside the
 # oracle on the same episodes: final_eval.json, which summarize_results.py reads (and
 # best_eval.json).
-for seed in $(seq 1 "$seeds"); do
+for seed in $(seq "$first_seed" "$last_seed"); do
   for run in $runs; do
     dir="$out/$run-$seed"
     [ -f "$dir/policy.bin" ] || continue

@@ -7,7 +7,8 @@ policy record removed, lengths and CRC-32 fixed), resumes it to 3000 steps and c
 resumed run says it tracks the best policy from step 2000 on, and that best_policy.bin belongs
 to an evaluation at or after 2000. Before that, a version-2 file with a damaged best-policy
 record (a step that names no evaluation, or a policy whose own header is corrupt) is refused
-without touching the run directory.
+without touching the run directory. `ccge export --best` reproduces best_policy.bin from the
+intact checkpoint, refuses the damaged one, and says a version-1 checkpoint has no best.
 """
 
 import json
@@ -73,6 +74,22 @@ def main():
         fail("the checkpoint's best policy record is not best_policy.bin")
     print(f"version 2 checkpoint: best policy at step {step}, {n} bytes")
 
+    # export --best writes the checkpoint's best policy, not its last. (This run's best is an
+    # earlier evaluation than its last, so the two differ and the check can tell them apart.)
+    last = open(os.path.join(d, "policy.bin"), "rb").read()
+    if best == last:
+        fail(f"best policy (step {step}) equals the last: this check needs them to differ")
+    x = os.path.join(d, "x")
+    out = run([ccge, "export", "--best", "--checkpoint", ckpt, "--out", x])
+    if f"best evaluation at step {step}" not in out:
+        fail("export --best did not name the best step:\n" + out)
+    if open(os.path.join(x, "best_policy.bin"), "rb").read() != best:
+        fail("export --best did not reproduce best_policy.bin")
+    if os.path.exists(os.path.join(x, "policy.bin")):
+        fail("export --best also wrote policy.bin")
+    shutil.rmtree(x)
+    print("export --best: best_policy.bin reproduced")
+
     # A damaged record (its step names no evaluation) is refused; nothing changes.
     bad = bytearray(state)
     struct.pack_into("<q", bad, len(state) - tail + 8, step + 1)
@@ -101,10 +118,27 @@ def main():
         fail("the refused resume changed the run directory")
     print("damaged best policy: refused, directory unchanged")
 
-    # Version 1: no record at all.
+    out = run([ccge, "export", "--best", "--checkpoint", ckpt, "--out", os.path.join(d, "x")],
+              expect_rc=1)
+    if "ccge export: the best policy" not in out or os.path.exists(os.path.join(d, "x")):
+        fail("export --best of a damaged best policy was not refused cleanly:\n" + out)
+    print("damaged best policy: export --best refused")
+
+    # Version 1: no record at all. export --best has nothing to export (and says so); the last
+    # policy still exports.
     v1 = bytearray(state[:len(state) - tail])
     struct.pack_into("<I", v1, 0, 1)
     open(ckpt, "wb").write(rebuild(data, bytes(v1)))
+    x = os.path.join(d, "x")
+    out = run([ccge, "export", "--best", "--checkpoint", ckpt, "--out", x], expect_rc=1)
+    if "predates best-policy tracking" not in out or os.path.exists(x):
+        fail("export --best of a version-1 checkpoint was not refused cleanly:\n" + out)
+    run([ccge, "export", "--checkpoint", ckpt, "--out", x])
+    if open(os.path.join(x, "policy.bin"), "rb").read() != open(
+            os.path.join(d, "policy.bin"), "rb").read():
+        fail("export of the version-1 checkpoint's last policy is not policy.bin")
+    shutil.rmtree(x)
+    print("version 1 checkpoint: export --best refused, export of the last policy ok")
     out = run([ccge, "train", "--resume", d, "--steps", "3000"])
     if "predates best-policy tracking" not in out or "from step 2000 on" not in out:
         fail("the resumed version-1 run did not say where best-policy tracking starts:\n" + out)

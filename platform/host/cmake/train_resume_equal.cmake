@@ -5,8 +5,8 @@
 # run C trains STEPS with a single evaluation (evaluations must not touch the training).
 # policy.bin, policy.hpp, best_policy.bin, best_policy.hpp and episodes.csv must be identical
 # (the best policy survives the resume in the checkpoint), and eval.csv identical but for
-# its timing columns; `ccge export` of A's checkpoint must reproduce A's policy when A ended
-# on an episode boundary (EXPORT_EQUAL).
+# its timing columns; `ccge export` of A's checkpoint must reproduce A's policy, and
+# `ccge export --best` its best policy, when A ended on an episode boundary (EXPORT_EQUAL).
 foreach(v CCGE DIR TASK ALGO STEPS SPLIT CKPT)
   if(NOT DEFINED ${v})
     message(FATAL_ERROR "train_resume_equal.cmake: -D${v}=... is required")
@@ -65,5 +65,25 @@ message(STATUS "eval.csv, resumed: identical but for timing")
 if(EXPORT_EQUAL)
   run("export of A's checkpoint" export --checkpoint ${DIR}/a/checkpoint.bin --out ${DIR}/export)
   same("policy.bin, exported" ${DIR}/a/policy.bin ${DIR}/export/policy.bin)
+  if(EXISTS ${DIR}/export/best_policy.bin)
+    message(FATAL_ERROR "export without --best wrote best_policy.bin")
+  endif()
+  run("export --best of A's checkpoint" export --best --checkpoint ${DIR}/a/checkpoint.bin
+      --out ${DIR}/export)
+  same("best_policy.bin, exported" ${DIR}/a/best_policy.bin ${DIR}/export/best_policy.bin)
+  same("policy.bin, after export --best" ${DIR}/a/policy.bin ${DIR}/export/policy.bin)
+  # The header differs from training's in its provenance line only.
+  foreach(which a export)
+    file(STRINGS ${DIR}/${which}/best_policy.hpp lines_${which} REGEX "ccge (train|export) \\(")
+    file(READ ${DIR}/${which}/best_policy.hpp text)
+    string(REGEX REPLACE "[^\n]*ccge (train|export) \\([^\n]*" "" body_${which} "${text}")
+  endforeach()
+  if(NOT lines_export MATCHES "ccge export \\(.*best evaluation at step")
+    message(FATAL_ERROR "best_policy.hpp, exported: provenance line '${lines_export}'")
+  endif()
+  if(NOT body_a STREQUAL body_export)
+    message(FATAL_ERROR "best_policy.hpp, exported: differs from training's beyond provenance")
+  endif()
+  message(STATUS "best_policy.hpp, exported: identical but for provenance (${lines_export})")
 endif()
 message(STATUS "resume equality: PASS")

@@ -60,6 +60,7 @@ struct TrainOptions {
 struct ExportOptions {
   std::string checkpoint;
   std::string out;
+  bool best = false;
 };
 
 TrainOptions g_train;
@@ -396,6 +397,9 @@ CLI::App* add_export_command(CLI::App& app) {
       "export", "write policy.bin and policy.hpp (firmware header) from a training checkpoint");
   c->add_option("--checkpoint", o.checkpoint, "checkpoint file (or its run directory)")->required();
   c->add_option("--out", o.out, "output directory (default: the checkpoint's directory)");
+  c->add_flag("--best", o.best,
+              "the best evaluation's policy (as of the checkpoint) instead of the last: "
+              "best_policy.bin and best_policy.hpp");
   return c;
 }
 
@@ -406,10 +410,11 @@ int run_export(const CLI::App&) {
   train::CheckpointView view;
   if (!read_checkpoint(o.checkpoint, path, dir, bytes, view, "ccge export")) return 1;
   const std::string out = o.out.empty() ? dir : o.out;
+  const train::PolicyChoice which = o.best ? train::PolicyChoice::Best : train::PolicyChoice::Last;
   switch (view.descriptor.task) {
-    case TaskId::Waypoints: return train::export_waypoints(view, out);
-    case TaskId::Hover: return train::export_hover(view, out);
-    case TaskId::Pendulum: return train::export_pendulum(view, out);
+    case TaskId::Waypoints: return train::export_waypoints(view, out, which);
+    case TaskId::Hover: return train::export_hover(view, out, which);
+    case TaskId::Pendulum: return train::export_pendulum(view, out, which);
   }
   return 2;
 }

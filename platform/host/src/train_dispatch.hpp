@@ -46,9 +46,13 @@ int train_waypoints(Request& request);
 int train_hover(Request& request);
 int train_pendulum(Request& request);
 
-// Writes DIR/policy.bin and DIR/policy.hpp from a validated checkpoint.
-int export_waypoints(const CheckpointView& checkpoint, const std::string& out);
-int export_hover(const CheckpointView& checkpoint, const std::string& out);
-int export_pendulum(const CheckpointView& checkpoint, const std::string& out);
+// Which of a checkpoint's policies `ccge export` writes: the learner's last (DIR/policy.bin
+// and policy.hpp) or the run's best evaluation's (DIR/best_policy.bin and best_policy.hpp).
+enum class PolicyChoice : std::uint8_t { Last, Best };
+
+// Writes the chosen policy's files from a validated checkpoint.
+int export_waypoints(const CheckpointView& checkpoint, const std::string& out, PolicyChoice which);
+int export_hover(const CheckpointView& checkpoint, const std::string& out, PolicyChoice which);
+int export_pendulum(const CheckpointView& checkpoint, const std::string& out, PolicyChoice which);
 
 }  // namespace ccge::host::train

@@ -5,8 +5,8 @@ namespace ccge::host::train {
 
 int train_pendulum(Request& request) { return train_task<PendulumTask>(request); }
 
-int export_pendulum(const CheckpointView& checkpoint, const std::string& out) {
-  return export_task<PendulumTask>(checkpoint, out);
+int export_pendulum(const CheckpointView& checkpoint, const std::string& out, PolicyChoice which) {
+  return export_task<PendulumTask>(checkpoint, out, which);
 }
 
 }  // namespace ccge::host::train

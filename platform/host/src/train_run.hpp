@@ -709,9 +709,10 @@ int train_task(Request& request) {
 }
 
 template <typename Task, int Hidden, int Batch>
-int export_sized(const CheckpointView& v, const std::string& out) {
+int export_sized(const CheckpointView& v, const std::string& out, PolicyChoice which) {
   using Env = typename Task::Env;
   using LearnerT = rl::Learner<float, Env::kObservationSize, Env::kActionSize, Hidden, Batch>;
+  using Actor = typename LearnerT::Actor;
   if (v.descriptor.obs != static_cast<std::uint32_t>(LearnerT::kObs) ||
       v.descriptor.act != static_cast<std::uint32_t>(LearnerT::kAct) ||
       v.learner_size != LearnerT::kStateBytes) {
@@ -724,28 +725,54 @@ int export_sized(const CheckpointView& v, const std::string& out) {
     std::fprintf(stderr, "ccge export: learner state: %s\n", LearnerT::describe(e));
     return 1;
   }
+  const bool best = which == PolicyChoice::Best;
+  std::unique_ptr<Actor> best_actor;
+  if (best) {
+    if (v.state.best_step < 0) {
+      std::fprintf(stderr,
+                   "ccge export: the checkpoint holds no best policy (%s); export its last "
+                   "policy without --best\n",
+                   v.state.best_tracked_from_step < 0 ? "it predates best-policy tracking"
+                                                      : "no evaluation yet");
+      return 1;
+    }
+    best_actor = std::make_unique<Actor>();
+    if (const nn::LoadError e =
+            nn::load(*best_actor, v.state.best_policy.data(), v.state.best_policy.size());
+        e != nn::LoadError::Ok) {
+      std::fprintf(stderr, "ccge export: the best policy: %s\n", nn::describe(e));
+      return 1;
+    }
+  }
+  const std::uint64_t step =
+      best ? static_cast<std::uint64_t>(v.state.best_step) : v.descriptor.env_steps;
+  const std::string source =
+      "ccge export (" + std::string(task_name(Task::kId)) + ", " + algo_name(v.descriptor.algo) +
+      ", " + (best ? "best evaluation at step " : "step ") + std::to_string(step) + ")";
+  const char* stem = best ? "best_policy" : "policy";
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
-  const std::string source = "ccge export (" + std::string(task_name(Task::kId)) + ", " +
-                             algo_name(v.descriptor.algo) + ", step " +
-                             std::to_string(v.descriptor.env_steps) + ")";
-  if (std::string e = write_policy_files(learner->actor(), out, "policy", source); !e.empty()) {
+  // --best writes the checkpoint's own bytes (what best_policy.bin held when it was written).
+  const std::string e =
+      best ? write_policy_files(*best_actor, v.state.best_policy, out, stem, source)
+           : write_policy_files(learner->actor(), out, stem, source);
+  if (!e.empty()) {
     std::fprintf(stderr, "ccge export: %s\n", e.c_str());
     return 1;
   }
-  std::printf("ccge export: %s/policy.bin and %s/policy.hpp (%s, hidden %d, step %llu)\n",
-              out.c_str(), out.c_str(), task_name(Task::kId), Hidden,
-              static_cast<unsigned long long>(v.descriptor.env_steps));
+  std::printf("ccge export: %s/%s.bin and %s/%s.hpp (%s, hidden %d, %s %llu)\n", out.c_str(), stem,
+              out.c_str(), stem, task_name(Task::kId), Hidden,
+              best ? "best evaluation at step" : "step", static_cast<unsigned long long>(step));
   return 0;
 }
 
 template <typename Task>
-int export_task(const CheckpointView& v, const std::string& out) {
+int export_task(const CheckpointView& v, const std::string& out, PolicyChoice which) {
   int rc = 2;
   with_sizes(static_cast<int>(v.descriptor.hidden), static_cast<int>(v.descriptor.batch),
              [&](auto sizes) {
                using P = decltype(sizes);
-               rc = export_sized<Task, P::kHidden, P::kBatch>(v, out);
+               rc = export_sized<Task, P::kHidden, P::kBatch>(v, out, which);
              });
   return rc;
 }

@@ -5,8 +5,8 @@ namespace ccge::host::train {
 
 int train_waypoints(Request& request) { return train_task<WaypointsTask>(request); }
 
-int export_waypoints(const CheckpointView& checkpoint, const std::string& out) {
-  return export_task<WaypointsTask>(checkpoint, out);
+int export_waypoints(const CheckpointView& checkpoint, const std::string& out, PolicyChoice which) {
+  return export_task<WaypointsTask>(checkpoint, out, which);
 }
 
 }  // namespace ccge::host::train

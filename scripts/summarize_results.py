@@ -14,8 +14,9 @@ Runs from several sweep directories are named <sweep>/<group>.
 Where a run directory holds final_eval.json (`ccge eval --json` of its final policy, as
 scripts/results_waypoints.sh writes it), a last table gives per group the final policy's
 figure over that file's episodes, per seed and in the mean, beside the oracle's on the same
-episodes, and the seeds whose policy is above the oracle by more than two standard errors of
-the episode-by-episode difference. best_eval.json (`ccge eval --json` of best_policy.bin,
+episodes, the policy's lead over the oracle in the mean over seeds with its standard error
+across seeds, and the seeds whose policy is above the oracle by more than two standard errors
+of the episode-by-episode difference. best_eval.json (`ccge eval --json` of best_policy.bin,
 the policy of the run's best evaluation, on episodes that did not choose it) gets the same
 table.
 """
@@ -112,8 +113,8 @@ def policy_table(by_group, label):
     """Per group: a saved policy flown by ccge eval, beside the oracle on the same episodes."""
     print()
     print(f"| run | {label}, episodes | mean over seeds | per seed | oracle, same episodes "
-          "| seeds above the oracle |")
-    print("|---|---|---|---|---|---|")
+          "| minus the oracle, mean +- SE over seeds | seeds above the oracle |")
+    print("|---|---|---|---|---|---|---|")
     for group, runs in sorted(by_group.items()):
         names = sorted(runs, key=lambda n: int(re.search(r"(\d+)$", n).group(1))
                        if re.search(r"\d+$", n) else 0)
@@ -126,7 +127,22 @@ def policy_table(by_group, label):
                     2 * runs[n]["policy_minus_oracle"]["se_targets"])
         print(f"| {group} | {'/'.join(episodes)} | {sum(mine) / len(mine):.2f} "
               f"(IQM {iqm(mine):.2f}) | {', '.join(f'{v:.2f}' for v in mine)} | "
-              f"{'/'.join(f'{o:.2f}' for o in oracle) or '-'} | {above} of {len(names)} |")
+              f"{'/'.join(f'{o:.2f}' for o in oracle) or '-'} | {margin_over_seeds(runs, names)} "
+              f"| {above} of {len(names)} |")
+
+
+def margin_over_seeds(runs, names):
+    """The policy's lead over the oracle (each seed's own paired difference), its mean over
+    seeds with the standard error of that mean across seeds, and the mean in those errors:
+    "+0.55 +- 0.45 (1.2 SE)". "-" with fewer than two seeds that have the difference."""
+    diffs = [runs[n]["policy_minus_oracle"]["mean_targets"] for n in names
+             if runs[n].get("policy_minus_oracle")]
+    if len(diffs) < 2:
+        return "-"
+    mean = sum(diffs) / len(diffs)
+    sd = (sum((d - mean) ** 2 for d in diffs) / (len(diffs) - 1)) ** 0.5
+    se = sd / len(diffs) ** 0.5
+    return f"{mean:+.2f} +- {se:.2f}" + (f" ({mean / se:.1f} SE)" if se > 0 else "")
 
 
 def episode_range(summary):

@@ -60,7 +60,8 @@ def main():
         write_final(a, "ccge-1", 4.0, 3.0, 0.1)
         write_final(a, "ccge-2", 3.1, 3.0, 0.1)
         three = run(os.path.join(a, "ccge-1"), os.path.join(a, "ccge-2"), os.path.join(a, "sac-1"))
-        line = "| ccge | 100 | 3.55 (IQM 3.55) | 4.00, 3.10 | 3.00 | 1 of 2 |"
+        # Lead over the oracle: 1.0 and 0.1, mean 0.55, sd sqrt(2 x 0.45^2) = 0.636, SE 0.45.
+        line = "| ccge | 100 | 3.55 (IQM 3.55) | 4.00, 3.10 | 3.00 | +0.55 +- 0.45 (1.2 SE) | 1 of 2 |"
         assert line in three, f"missing {line!r} in:\n{three}"
         assert "| sac | 100" not in three
         # Best policies on held-out episodes 10-109: a table of their own.
@@ -69,7 +70,9 @@ def main():
         four = run(os.path.join(a, "ccge-1"), os.path.join(a, "ccge-2"))
         for line in ["| run | final policy, episodes |", "| ccge | 100 | 3.55 (IQM 3.55) |",
                      "| run | best policy, episodes |",
-                     "| ccge | 10-109 | 4.00 (IQM 4.00) | 4.50, 3.50 | 3.10 | 2 of 2 |"]:
+                     # Leads 1.4 and 0.4: mean 0.9, sd 0.707, SE 0.5.
+                     "| ccge | 10-109 | 4.00 (IQM 4.00) | 4.50, 3.50 | 3.10 | +0.90 +- 0.50 (1.8 SE) "
+                     "| 2 of 2 |"]:
             assert line in four, f"missing {line!r} in:\n{four}"
     print("summarize_results: ok")
 

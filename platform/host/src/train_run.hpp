@@ -729,11 +729,14 @@ int export_sized(const CheckpointView& v, const std::string& out, PolicyChoice w
   std::unique_ptr<Actor> best_actor;
   if (best) {
     if (v.state.best_step < 0) {
+      const std::string why =
+          v.state.best_tracked_from_step < 0
+              ? "it predates best-policy tracking"
+              : "no evaluation since step " + std::to_string(v.state.best_tracked_from_step);
       std::fprintf(stderr,
                    "ccge export: the checkpoint holds no best policy (%s); export its last "
                    "policy without --best\n",
-                   v.state.best_tracked_from_step < 0 ? "it predates best-policy tracking"
-                                                      : "no evaluation yet");
+                   why.c_str());
       return 1;
     }
     best_actor = std::make_unique<Actor>();

@@ -19,6 +19,11 @@ across seeds, and the seeds whose policy is above the oracle by more than two st
 of the episode-by-episode difference. best_eval.json (`ccge eval --json` of best_policy.bin,
 the policy of the run's best evaluation, on episodes that did not choose it) gets the same
 table.
+With --guidance-window A,B (default 10000,50000), a last part gives per group the share of
+rollout steps that executed the oracle's action between steps A and B (from eval.csv's
+cumulative decisions and oracle_decisions), per seed, and its Spearman rank correlation with
+the seed's mean over its last 100k steps: whether the runs that were guided longer early ended
+better.
 """
 import argparse
 import csv
@@ -41,11 +46,15 @@ def main():
     ap.add_argument("runs", nargs="+")
     ap.add_argument("--metric", default="mean_targets")
     ap.add_argument("--steps", default="100000,200000,300000,400000,500000")
+    ap.add_argument("--guidance-window", default="10000,50000",
+                    help="steps A,B: guidance share between them against the final level")
     ap.add_argument("--baseline", default="sac",
                     help="group the others are compared with at every evaluation (default sac)")
     args = ap.parse_args()
     steps = [int(s) for s in args.steps.split(",")]
+    window = [int(s) for s in args.guidance_window.split(",")]
     groups = defaultdict(dict)
+    counts = defaultdict(dict)  # group -> run -> {step: (decisions, oracle_decisions)}
     policy_files = {"final_eval.json": "final policy", "best_eval.json": "best policy"}
     flown = {f: defaultdict(dict) for f in policy_files}  # file -> group -> run -> its JSON
     parents = {os.path.dirname(os.path.normpath(run)) for run in args.runs}
@@ -58,8 +67,12 @@ def main():
         if not os.path.exists(path):
             continue
         with open(path) as f:
-            rows = {int(r["step"]): float(r[args.metric]) for r in csv.DictReader(f)}
+            table = list(csv.DictReader(f))
+        rows = {int(r["step"]): float(r[args.metric]) for r in table}
         groups[group][name] = rows
+        if table and "oracle_decisions" in table[0]:
+            counts[group][name] = {int(r["step"]): (int(r["decisions"]), int(r["oracle_decisions"]))
+                                   for r in table}
         for file in policy_files:
             if os.path.exists(os.path.join(run, file)):
                 with open(os.path.join(run, file)) as f:
@@ -107,6 +120,66 @@ def main():
     for file, label in policy_files.items():
         if flown[file]:
             policy_table(flown[file], label)
+
+    lines = [guidance_line(g, counts[g], groups[g], window) for g in sorted(counts)]
+    if any(lines):
+        print()
+        print("\n".join(line for line in lines if line))
+
+
+def guidance_share(run_counts, first, last):
+    """The share of rollout decisions between steps first and last that took the oracle's
+    action; None if either end was not logged (step 0 counts as no decisions yet)."""
+    start = (0, 0) if first == 0 else run_counts.get(first)
+    end = run_counts.get(last)
+    if start is None or end is None or end[0] <= start[0]:
+        return None
+    return (end[1] - start[1]) / (end[0] - start[0])
+
+
+def ranks(values):
+    """Ranks from 1, ties given the mean of the ranks they span."""
+    order = sorted(range(len(values)), key=lambda i: values[i])
+    out = [0.0] * len(values)
+    i = 0
+    while i < len(order):
+        j = i
+        while j + 1 < len(order) and values[order[j + 1]] == values[order[i]]:
+            j += 1
+        for k in range(i, j + 1):
+            out[order[k]] = (i + j) / 2 + 1
+        i = j + 1
+    return out
+
+
+def spearman(x, y):
+    """Spearman's rank correlation (Pearson's on the ranks); None when either is constant."""
+    rx, ry = ranks(x), ranks(y)
+    mx, my = sum(rx) / len(rx), sum(ry) / len(ry)
+    sxy = sum((a - mx) * (b - my) for a, b in zip(rx, ry))
+    sxx, syy = sum((a - mx) ** 2 for a in rx), sum((b - my) ** 2 for b in ry)
+    return sxy / (sxx * syy) ** 0.5 if sxx > 0 and syy > 0 else None
+
+
+def guidance_line(group, run_counts, run_metric, window):
+    """One group's guidance share in the window against each seed's mean over its last 100k."""
+    pairs = []
+    for name in sorted(run_counts, key=lambda n: int(re.search(r"(\d+)$", n).group(1))
+                       if re.search(r"\d+$", n) else 0):
+        share = guidance_share(run_counts[name], *window)
+        rows = run_metric[name]
+        if share is None or not rows:
+            continue
+        last = max(rows)
+        tail = [v for s, v in rows.items() if s > last - 100000]
+        pairs.append((name, share, sum(tail) / len(tail)))
+    if len(pairs) < 3 or not any(p[1] for p in pairs):  # too few seeds, or never guided (SAC)
+        return ""
+    rho = spearman([p[1] for p in pairs], [p[2] for p in pairs])
+    per_seed = ", ".join(f"{p[1]:.2f}/{p[2]:.2f}" for p in pairs)
+    return (f"{group}: guidance over {window[0] // 1000}k-{window[1] // 1000}k against the mean "
+            f"over the last 100k, Spearman {'-' if rho is None else f'{rho:+.2f}'} over "
+            f"{len(pairs)} seeds (guidance/level per seed: {per_seed})")
 
 
 def policy_table(by_group, label):

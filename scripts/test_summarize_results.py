@@ -17,6 +17,15 @@ def write_run(root, name, targets):
             f.write(f"{(i + 1) * 50000},{t},0.1\n")
 
 
+def write_counted_run(root, name, targets, oracle_decisions):
+    """eval.csv with the rollout counters: one decision per step, oracle_decisions cumulative."""
+    os.makedirs(os.path.join(root, name))
+    with open(os.path.join(root, name, "eval.csv"), "w") as f:
+        f.write("step,mean_targets,decisions,oracle_decisions\n")
+        for i, (t, o) in enumerate(zip(targets, oracle_decisions)):
+            f.write(f"{(i + 1) * 50000},{t},{(i + 1) * 50000},{o}\n")
+
+
 def write_final(root, name, targets, oracle, diff_se, file="final_eval.json", first=None):
     summary = {"episodes": 100, "policy": {"mean_targets": targets},
                "oracle": {"mean_targets": oracle},
@@ -27,8 +36,8 @@ def write_final(root, name, targets, oracle, diff_se, file="final_eval.json", fi
         json.dump(summary, f)
 
 
-def run(*dirs):
-    return subprocess.run([sys.executable, SCRIPT, *dirs, "--steps", "100000,200000"],
+def run(*dirs, extra=()):
+    return subprocess.run([sys.executable, SCRIPT, *dirs, "--steps", "100000,200000", *extra],
                           check=True, capture_output=True, text=True).stdout
 
 
@@ -74,6 +83,28 @@ def main():
                      "| ccge | 10-109 | 4.00 (IQM 4.00) | 4.50, 3.50 | 3.10 | +0.90 +- 0.50 (1.8 SE) "
                      "| 2 of 2 |"]:
             assert line in four, f"missing {line!r} in:\n{four}"
+        # Guidance between 50k and 100k against the mean over the last 100k (150k and 200k):
+        # shares (20000-10000)/50000 = 0.2, 0.1, 0.3 and 0.1; levels 2, 1, 3 and 1.5. Ranks
+        # 3, 1.5, 4, 1.5 (a tie) against 3, 1, 4, 2: deviations from 2.5 give 4.5 / sqrt(4.5 x 5)
+        # = +0.95. SAC, never guided, gets no line.
+        c = os.path.join(tmp, "sweep-c")
+        write_counted_run(c, "ccge-1", [0, 0, 2, 2], [10000, 20000, 20000, 20000])
+        write_counted_run(c, "ccge-2", [0, 0, 1, 1], [5000, 10000, 10000, 10000])
+        write_counted_run(c, "ccge-3", [0, 0, 3, 3], [0, 15000, 15000, 15000])
+        write_counted_run(c, "ccge-4", [0, 0, 1, 2], [0, 5000, 9000, 9000])
+        write_counted_run(c, "sac-1", [0, 0, 0, 0], [0, 0, 0, 0])
+        five = run(*(os.path.join(c, n) for n in ["ccge-1", "ccge-2", "ccge-3", "ccge-4", "sac-1"]),
+                   extra=("--guidance-window", "50000,100000"))
+        line = ("ccge: guidance over 50k-100k against the mean over the last 100k, Spearman +0.95 "
+                "over 4 seeds (guidance/level per seed: 0.20/2.00, 0.10/1.00, 0.30/3.00, 0.10/1.50)")
+        assert line in five, f"missing {line!r} in:\n{five}"
+        assert "sac: guidance" not in five, five
+        # From step 0 (no decisions yet): ccge-1 took 10000 of 50000. Ranks 3, 2, 1 against
+        # 2, 1, 3: deviations (1, 0, -1) and (0, -1, 1) give -1 / sqrt(2 x 2) = -0.50.
+        six = run(*(os.path.join(c, n) for n in ["ccge-1", "ccge-2", "ccge-3"]),
+                  extra=("--guidance-window", "0,50000"))
+        assert "Spearman -0.50 over 3 seeds (guidance/level per seed: 0.20/2.00, 0.10/1.00, " \
+            "0.00/3.00)" in six, six
     print("summarize_results: ok")
 
 

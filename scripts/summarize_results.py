@@ -102,11 +102,9 @@ def main():
     for group, curve in sorted(curves.items()):
         if not curve:
             continue
-        last = max(curve)
         peak = max(curve, key=lambda s: (curve[s], -s))
-        tail = [v for s, v in curve.items() if s > last - 100000]
         line = (f"{group}: peak mean {curve[peak]:.2f} at {peak // 1000}k, "
-                f"mean over the last 100k steps {sum(tail) / len(tail):.2f}")
+                f"mean over the last 100k steps {mean_of_last_100k(curve):.2f}")
         base = next((c for g, c in curves.items()
                      if g.split("/")[-1] == args.baseline and sweep(g) == sweep(group)), None)
         if base is not None and base is not curve:
@@ -125,6 +123,19 @@ def main():
     if any(lines):
         print()
         print("\n".join(line for line in lines if line))
+
+
+def by_seed(names):
+    """Run names in the order of their trailing seed number (ccge-2 before ccge-10)."""
+    return sorted(names, key=lambda n: int(re.search(r"(\d+)$", n).group(1))
+                  if re.search(r"\d+$", n) else 0)
+
+
+def mean_of_last_100k(rows):
+    """The mean of a {step: value} curve over the evaluations of its last 100k steps."""
+    last = max(rows)
+    tail = [v for s, v in rows.items() if s > last - 100000]
+    return sum(tail) / len(tail)
 
 
 def guidance_share(run_counts, first, last):
@@ -164,15 +175,10 @@ def spearman(x, y):
 def guidance_line(group, run_counts, run_metric, window):
     """One group's guidance share in the window against each seed's mean over its last 100k."""
     pairs = []
-    for name in sorted(run_counts, key=lambda n: int(re.search(r"(\d+)$", n).group(1))
-                       if re.search(r"\d+$", n) else 0):
+    for name in by_seed(run_counts):
         share = guidance_share(run_counts[name], *window)
-        rows = run_metric[name]
-        if share is None or not rows:
-            continue
-        last = max(rows)
-        tail = [v for s, v in rows.items() if s > last - 100000]
-        pairs.append((name, share, sum(tail) / len(tail)))
+        if share is not None:
+            pairs.append((name, share, mean_of_last_100k(run_metric[name])))
     if len(pairs) < 3 or not any(p[1] for p in pairs):  # too few seeds, or never guided (SAC)
         return ""
     rho = spearman([p[1] for p in pairs], [p[2] for p in pairs])
@@ -189,8 +195,7 @@ def policy_table(by_group, label):
           "| minus the oracle, mean +- SE over seeds | seeds above the oracle |")
     print("|---|---|---|---|---|---|---|")
     for group, runs in sorted(by_group.items()):
-        names = sorted(runs, key=lambda n: int(re.search(r"(\d+)$", n).group(1))
-                       if re.search(r"\d+$", n) else 0)
+        names = by_seed(runs)
         mine = [runs[n]["policy"]["mean_targets"] for n in names]
         episodes = sorted({episode_range(runs[n]) for n in names})
         oracle = sorted({round(runs[n]["oracle"]["mean_targets"], 2) for n in names

@@ -41,6 +41,17 @@ def iqm(values):
     return sum(mid) / len(mid)
 
 
+def parse_window(ap, text):
+    """--guidance-window A,B as two step counts with A < B, or an argparse error naming it."""
+    try:
+        window = [int(s) for s in text.split(",")]
+    except ValueError:
+        window = []
+    if len(window) != 2 or not 0 <= window[0] < window[1]:
+        ap.error(f"--guidance-window wants two step counts A,B with 0 <= A < B, got '{text}'")
+    return window
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("runs", nargs="+")
@@ -52,7 +63,7 @@ def main():
                     help="group the others are compared with at every evaluation (default sac)")
     args = ap.parse_args()
     steps = [int(s) for s in args.steps.split(",")]
-    window = [int(s) for s in args.guidance_window.split(",")]
+    window = parse_window(ap, args.guidance_window)
     groups = defaultdict(dict)
     counts = defaultdict(dict)  # group -> run -> {step: (decisions, oracle_decisions)}
     policy_files = {"final_eval.json": "final policy", "best_eval.json": "best policy"}

@@ -105,6 +105,12 @@ def main():
                   extra=("--guidance-window", "0,50000"))
         assert "Spearman -0.50 over 3 seeds (guidance/level per seed: 0.20/2.00, 0.10/1.00, " \
             "0.00/3.00)" in six, six
+        # A window that is not two increasing step counts is refused with its name, exit 2.
+        for bad in ["50000", "a,b", "50000,10000"]:
+            refused = subprocess.run([sys.executable, SCRIPT, os.path.join(c, "ccge-1"),
+                                      "--guidance-window", bad], capture_output=True, text=True)
+            assert refused.returncode == 2 and f"--guidance-window wants two step counts A,B " \
+                f"with 0 <= A < B, got '{bad}'" in refused.stderr, refused.stderr
     print("summarize_results: ok")
 
 

@@ -2,7 +2,7 @@
 """Markdown table of evaluation results across seeds, from `ccge train` run directories.
 
   summarize_results.py RUN_DIR [RUN_DIR...] [--metric mean_targets] [--steps 100000,200000]
-                       [--baseline sac]
+                       [--baseline sac | --baseline SWEEP/GROUP] [--guidance-window A,B]
 
 Runs are grouped by their directory name without the trailing -<seed> (ccge-explicit-3 ->
 ccge-explicit). For each group and step: the mean over seeds, the interquartile mean (the
@@ -10,7 +10,8 @@ paper's statistic; with 5 seeds the middle 3 after dropping the lowest and highe
 as the mean of the values between the 25th and 75th percentiles, inclusive), min and max.
 Then per group: the peak of the mean curve, its mean over the last 100k steps, and at how many
 evaluation steps the mean is above the baseline group's of the same sweep (ties counted apart).
-Runs from several sweep directories are named <sweep>/<group>.
+Runs from several sweep directories are named <sweep>/<group>; --baseline <sweep>/<group>
+compares the groups of every sweep with that one group (a new sweep against an earlier SAC).
 Where a run directory holds final_eval.json (`ccge eval --json` of its final policy, as
 scripts/results_waypoints.sh writes it), a last table gives per group the final policy's
 figure over that file's episodes, per seed and in the mean, beside the oracle's on the same
@@ -60,7 +61,8 @@ def main():
     ap.add_argument("--guidance-window", default="10000,50000",
                     help="steps A,B: guidance share between them against the final level")
     ap.add_argument("--baseline", default="sac",
-                    help="group the others are compared with at every evaluation (default sac)")
+                    help="group the others are compared with at every evaluation: a name (default sac) "
+                    "for each sweep's own, or SWEEP/GROUP for one group of one sweep")
     args = ap.parse_args()
     steps = [int(s) for s in args.steps.split(",")]
     window = parse_window(ap, args.guidance_window)
@@ -116,8 +118,11 @@ def main():
         peak = max(curve, key=lambda s: (curve[s], -s))
         line = (f"{group}: peak mean {curve[peak]:.2f} at {peak // 1000}k, "
                 f"mean over the last 100k steps {mean_of_last_100k(curve):.2f}")
-        base = next((c for g, c in curves.items()
-                     if g.split("/")[-1] == args.baseline and sweep(g) == sweep(group)), None)
+        if "/" in args.baseline:  # one named group of one sweep, for the groups of every sweep
+            base = curves.get(args.baseline)
+        else:
+            base = next((c for g, c in curves.items()
+                         if g.split("/")[-1] == args.baseline and sweep(g) == sweep(group)), None)
         if base is not None and base is not curve:
             shared = [s for s in curve if s in base]
             above = sum(curve[s] > base[s] for s in shared)

@@ -65,6 +65,17 @@ def main():
                      "sweep-b/ccge: peak mean 4.00 at 50k, mean over the last 100k steps 4.00\n"]:
             assert line in two, f"missing {line!r} in:\n{two}"
         assert "sweep-b/ccge: peak mean 4.00 at 50k, mean over the last 100k steps 4.00;" not in two
+        # Unless the baseline names one sweep's group: then every sweep is compared with it
+        # (sweep-a's ccge-1, 0 1 2 2 against sac's 0.5 0 0 1, is below at 50k and above after;
+        # sweep-b's 4.0 everywhere is above at all 4 evaluations).
+        across = run(os.path.join(a, "ccge-1"), os.path.join(a, "sac-1"), os.path.join(b, "ccge-1"),
+                     extra=("--baseline", "sweep-a/sac"))
+        for line in ["sweep-a/ccge: peak mean 2.00 at 150k, mean over the last 100k steps 2.00; "
+                     "above sweep-a/sac at 3 of 4 evaluations (0 equal)",
+                     "sweep-b/ccge: peak mean 4.00 at 50k, mean over the last 100k steps 4.00; "
+                     "above sweep-a/sac at 4 of 4 evaluations (0 equal)"]:
+            assert line in across, f"missing {line!r} in:\n{across}"
+        assert "sweep-a/sac: peak mean 1.00 at 200k, mean over the last 100k steps 0.50\n" in across
         # Final policies: seed 1 is above the oracle by 1.0 > 2 x 0.1; seed 2 by 0.1 < 2 x 0.1.
         write_final(a, "ccge-1", 4.0, 3.0, 0.1)
         write_final(a, "ccge-2", 3.1, 3.0, 0.1)

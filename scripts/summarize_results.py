@@ -111,6 +111,9 @@ def main():
         return group.rsplit("/", 1)[0] if "/" in group else ""
 
     curves = {g: mean_curve(r) for g, r in groups.items()}
+    if "/" in args.baseline and args.baseline not in curves:
+        ap.error(f"--baseline {args.baseline}: no such group among the runs "
+                 f"({', '.join(sorted(curves))})")
     print()
     for group, curve in sorted(curves.items()):
         if not curve:

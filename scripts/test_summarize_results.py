@@ -76,6 +76,12 @@ def main():
                      "above sweep-a/sac at 4 of 4 evaluations (0 equal)"]:
             assert line in across, f"missing {line!r} in:\n{across}"
         assert "sweep-a/sac: peak mean 1.00 at 200k, mean over the last 100k steps 0.50\n" in across
+        # A named baseline that is not among the runs is refused, not silently left out.
+        typo = subprocess.run([sys.executable, SCRIPT, os.path.join(a, "ccge-1"),
+                               os.path.join(b, "ccge-1"), "--baseline", "sweep-a/sac"],
+                              capture_output=True, text=True)
+        assert typo.returncode == 2 and "--baseline sweep-a/sac: no such group among the runs " \
+            "(sweep-a/ccge, sweep-b/ccge)" in typo.stderr, typo.stderr
         # Final policies: seed 1 is above the oracle by 1.0 > 2 x 0.1; seed 2 by 0.1 < 2 x 0.1.
         write_final(a, "ccge-1", 4.0, 3.0, 0.1)
         write_final(a, "ccge-2", 3.1, 3.0, 0.1)

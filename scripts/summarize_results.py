@@ -61,8 +61,8 @@ def main():
     ap.add_argument("--guidance-window", default="10000,50000",
                     help="steps A,B: guidance share between them against the final level")
     ap.add_argument("--baseline", default="sac",
-                    help="group the others are compared with at every evaluation: a name (default sac) "
-                    "for each sweep's own, or SWEEP/GROUP for one group of one sweep")
+                    help="group the others are compared with at every evaluation: a name "
+                    "(default sac) for each sweep's own, or SWEEP/GROUP for one group of one sweep")
     args = ap.parse_args()
     steps = [int(s) for s in args.steps.split(",")]
     window = parse_window(ap, args.guidance_window)
@@ -111,7 +111,8 @@ def main():
         return group.rsplit("/", 1)[0] if "/" in group else ""
 
     curves = {g: mean_curve(r) for g, r in groups.items()}
-    if "/" in args.baseline and args.baseline not in curves:
+    named_baseline = "/" in args.baseline  # one group of one sweep, for the groups of every sweep
+    if named_baseline and args.baseline not in curves:
         ap.error(f"--baseline {args.baseline}: no such group among the runs "
                  f"({', '.join(sorted(curves))})")
     print()
@@ -121,8 +122,8 @@ def main():
         peak = max(curve, key=lambda s: (curve[s], -s))
         line = (f"{group}: peak mean {curve[peak]:.2f} at {peak // 1000}k, "
                 f"mean over the last 100k steps {mean_of_last_100k(curve):.2f}")
-        if "/" in args.baseline:  # one named group of one sweep, for the groups of every sweep
-            base = curves.get(args.baseline)
+        if named_baseline:
+            base = curves[args.baseline]
         else:
             base = next((c for g, c in curves.items()
                          if g.split("/")[-1] == args.baseline and sweep(g) == sweep(group)), None)
@@ -146,8 +147,10 @@ def main():
 
 def by_seed(names):
     """Run names in the order of their trailing seed number (ccge-2 before ccge-10)."""
-    return sorted(names, key=lambda n: int(re.search(r"(\d+)$", n).group(1))
-                  if re.search(r"\d+$", n) else 0)
+    def seed(name):
+        match = re.search(r"\d+$", name)
+        return int(match.group()) if match else 0
+    return sorted(names, key=seed)
 
 
 def mean_of_last_100k(rows):

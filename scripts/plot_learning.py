@@ -5,8 +5,8 @@ Usage: scripts/plot_learning.py OUT.png RUN_DIR [RUN_DIR...] [--oracle-level X] 
 
 Each RUN_DIR holds eval.csv and summary.json as `ccge train --out RUN_DIR` writes them. Runs
 are grouped by label ("sac", "ccge-explicit", "ccge-implicit", with the oracle use appended
-when it is not "both" and lambda when a group mixes several); seeds are what varies inside a
-group. Top panel: targets reached (waypoints) or evaluation return (other tasks) against
+when it is not "both", and the lambda, updates per step, batch or hidden width when a group
+mixes several values of it); seeds are what varies inside a group. Top panel: targets reached (waypoints) or evaluation return (other tasks) against
 environment steps; bottom panel: the guidance ratio (share of training decisions that executed
 the oracle's action). --oracle-level draws the oracle's own level as a dashed line (e.g. the
 mean targets reached of `ccge fly --task waypoints`).
@@ -43,6 +43,9 @@ def read_run(run_dir):
         "uncertainty": config.get("uncertainty", ""),
         "oracle_use": config.get("oracle_use", "both"),
         "lambda": config.get("lambda"),
+        "updates_per_step": config.get("training", {}).get("updates_per_step"),
+        "batch": config.get("batch"),
+        "hidden": config.get("hidden"),
         "seed": config.get("seed"),
         "steps": [int(r["step"]) for r in rows],
         "targets": [float(r["mean_targets"]) for r in rows],
@@ -60,18 +63,24 @@ def base_label(run):
     return label
 
 
+# Settings that split a label's runs into separate curves when they differ within it, and how
+# the curve's name shows them.
+SPLIT_KEYS = (("lambda", "lambda={:g}"), ("updates_per_step", "updates/step={}"),
+              ("batch", "batch={}"), ("hidden", "hidden={}"))
+
+
 def group_runs(runs):
     groups = OrderedDict()
     for run in runs:
         groups.setdefault(base_label(run), []).append(run)
     labelled = OrderedDict()
     for label, members in groups.items():
-        lambdas = {m["lambda"] for m in members}
-        if len(lambdas) > 1:
-            for m in members:
-                labelled.setdefault(f"{label} lambda={m['lambda']:g}", []).append(m)
-        else:
-            labelled[label] = members
+        varying = [(key, fmt) for key, fmt in SPLIT_KEYS
+                   if len({m[key] for m in members}) > 1]
+        for m in members:
+            name = " ".join([label] + [fmt.format(m[key]) if m[key] is not None
+                                       else fmt.split("{")[0] + "?" for key, fmt in varying])
+            labelled.setdefault(name, []).append(m)
     return labelled
 
 

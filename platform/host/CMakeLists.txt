@@ -128,6 +128,11 @@ if(CCGE_SYSTEM_PYTHON)
             $<TARGET_FILE:ccge> ${_train_dir}/checkpoint-v1)
   set_tests_properties(ccge_train_resume_checkpoint_v1 PROPERTIES
     PASS_REGULAR_EXPRESSION "checkpoint version 1 resume: PASS")
+  # Which runs the plot draws as one curve, on hand-made runs.
+  add_test(NAME plot_learning_groups
+    COMMAND ${CCGE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/test_plot_learning.py)
+  set_tests_properties(plot_learning_groups PROPERTIES
+    PASS_REGULAR_EXPRESSION "plot_learning groups: PASS")
   # The results table and comparisons of docs/results.md, on hand-made runs.
   add_test(NAME summarize_results
     COMMAND ${CCGE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/test_summarize_results.py)

@@ -7,9 +7,10 @@ Each RUN_DIR holds eval.csv and summary.json as `ccge train --out RUN_DIR` write
 are grouped by label ("sac", "ccge-explicit", "ccge-implicit", with the oracle use appended
 when it is not "both", and the lambda, updates per step, batch or hidden width when a group
 mixes several values of it); seeds are what varies inside a group. Top panel: targets reached
-(waypoints) or evaluation return (other tasks) against environment steps; bottom panel: the guidance ratio (share of training decisions that executed
-the oracle's action). --oracle-level draws the oracle's own level as a dashed line (e.g. the
-mean targets reached of `ccge fly --task waypoints`).
+(waypoints) or evaluation return (other tasks) against environment steps; bottom panel: the
+guidance ratio (share of training decisions that executed the oracle's action). --oracle-level
+draws the oracle's own level as a dashed line (e.g. the mean targets reached of `ccge fly
+--task waypoints`).
 """
 import argparse
 import csv

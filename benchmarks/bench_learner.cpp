@@ -187,14 +187,19 @@ void BM_LearnerPart(benchmark::State& state) {
   set_step_counters(state, *learner);
 }
 
-// The normal draws of one update (two batches of Batch x Act, see Learner::draw_noise).
-template <int Batch>
+// The update's normal draws (two batches of act x batch), as the learner makes them
+// (Rng::fill_normal), and one normal() call at a time for comparison: the same bits.
+template <int Batch, bool Fill>
 void BM_NoiseDraws(benchmark::State& state) {
   ccge::Rng rng(5);
   std::array<float, Batch * kAct> noise{};
   for (auto _ : state) {
     for (int k = 0; k < 2; ++k) {
-      for (float& x : noise) x = rng.normal();
+      if constexpr (Fill) {
+        rng.fill_normal(noise.data(), Batch * kAct);
+      } else {
+        for (float& x : noise) x = rng.normal();
+      }
       benchmark::DoNotOptimize(noise.data());
       benchmark::ClobberMemory();
     }
@@ -276,28 +281,29 @@ void BM_CriticAdamW(benchmark::State& state) {
   state.counters["params"] = Critic::kParams;
 }
 
-#define CCGE_LEARNER_PARTS(H, B)                                                   \
-  BENCHMARK(BM_LearnerPart<H, B, Part::CriticGradients>)                           \
-      ->Name("LearnerPart/H" #H "/Batch" #B "/CriticGradients");                   \
-  BENCHMARK(BM_LearnerPart<H, B, Part::CriticStep>)                                \
-      ->Name("LearnerPart/H" #H "/Batch" #B "/CriticStep");                        \
-  BENCHMARK(BM_LearnerPart<H, B, Part::ActorGradients>)                            \
-      ->Name("LearnerPart/H" #H "/Batch" #B "/ActorGradients");                    \
-  BENCHMARK(BM_LearnerPart<H, B, Part::ActorStep>)                                 \
-      ->Name("LearnerPart/H" #H "/Batch" #B "/ActorAlphaStep");                    \
-  BENCHMARK(BM_NetworkPass<H, B, Pass::CriticForward>)                             \
-      ->Name("LearnerPart/H" #H "/Batch" #B "/CriticForward");                     \
-  BENCHMARK(BM_NetworkPass<H, B, Pass::CriticBackward>)                            \
-      ->Name("LearnerPart/H" #H "/Batch" #B "/CriticBackwardParams");              \
-  BENCHMARK(BM_NetworkPass<H, B, Pass::CriticInputGradient>)                       \
-      ->Name("LearnerPart/H" #H "/Batch" #B "/CriticBackwardInput");               \
-  BENCHMARK(BM_NetworkPass<H, B, Pass::CriticActionGradient>)                      \
-      ->Name("LearnerPart/H" #H "/Batch" #B "/CriticBackwardAction");              \
-  BENCHMARK(BM_NetworkPass<H, B, Pass::ActorForward>)                              \
-      ->Name("LearnerPart/H" #H "/Batch" #B "/ActorForward");                      \
-  BENCHMARK(BM_NetworkPass<H, B, Pass::ActorBackward>)                             \
-      ->Name("LearnerPart/H" #H "/Batch" #B "/ActorBackwardParams");               \
-  BENCHMARK(BM_NoiseDraws<B>)->Name("LearnerPart/H" #H "/Batch" #B "/NoiseDraws"); \
+#define CCGE_LEARNER_PARTS(H, B)                                                                  \
+  BENCHMARK(BM_LearnerPart<H, B, Part::CriticGradients>)                                          \
+      ->Name("LearnerPart/H" #H "/Batch" #B "/CriticGradients");                                  \
+  BENCHMARK(BM_LearnerPart<H, B, Part::CriticStep>)                                               \
+      ->Name("LearnerPart/H" #H "/Batch" #B "/CriticStep");                                       \
+  BENCHMARK(BM_LearnerPart<H, B, Part::ActorGradients>)                                           \
+      ->Name("LearnerPart/H" #H "/Batch" #B "/ActorGradients");                                   \
+  BENCHMARK(BM_LearnerPart<H, B, Part::ActorStep>)                                                \
+      ->Name("LearnerPart/H" #H "/Batch" #B "/ActorAlphaStep");                                   \
+  BENCHMARK(BM_NetworkPass<H, B, Pass::CriticForward>)                                            \
+      ->Name("LearnerPart/H" #H "/Batch" #B "/CriticForward");                                    \
+  BENCHMARK(BM_NetworkPass<H, B, Pass::CriticBackward>)                                           \
+      ->Name("LearnerPart/H" #H "/Batch" #B "/CriticBackwardParams");                             \
+  BENCHMARK(BM_NetworkPass<H, B, Pass::CriticInputGradient>)                                      \
+      ->Name("LearnerPart/H" #H "/Batch" #B "/CriticBackwardInput");                              \
+  BENCHMARK(BM_NetworkPass<H, B, Pass::CriticActionGradient>)                                     \
+      ->Name("LearnerPart/H" #H "/Batch" #B "/CriticBackwardAction");                             \
+  BENCHMARK(BM_NetworkPass<H, B, Pass::ActorForward>)                                             \
+      ->Name("LearnerPart/H" #H "/Batch" #B "/ActorForward");                                     \
+  BENCHMARK(BM_NetworkPass<H, B, Pass::ActorBackward>)                                            \
+      ->Name("LearnerPart/H" #H "/Batch" #B "/ActorBackwardParams");                              \
+  BENCHMARK(BM_NoiseDraws<B, true>)->Name("LearnerPart/H" #H "/Batch" #B "/NoiseDraws");          \
+  BENCHMARK(BM_NoiseDraws<B, false>)->Name("LearnerPart/H" #H "/Batch" #B "/NoiseDrawsOneByOne"); \
   BENCHMARK(BM_CriticAdamW<H>)->Name("LearnerPart/H" #H "/Batch" #B "/CriticAdamW")
 
 CCGE_LEARNER_PARTS(64, 64);

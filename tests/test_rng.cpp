@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 namespace {
 
@@ -97,6 +98,45 @@ TEST(Rng, StateRoundTripContinuesExactly) {
   ccge::Rng other(999);
   other.set_state(saved);
   for (float e : expected) EXPECT_EQ(e, other.normal());
+}
+
+// fill_normal is a faster way to make the same draws: the same bits, the same state after,
+// for every length (odd ones leave a spare) and with or without a spare pending before.
+TEST(Rng, FillNormalMatchesSuccessiveNormalCalls) {
+  float got[600], want[600];
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    for (int pending = 0; pending <= 1; ++pending) {
+      for (int n : {0, 1, 2, 3, 5, 15, 16, 17, 31, 32, 33, 63, 64, 127, 256, 511, 512, 600}) {
+        ccge::Rng batch(seed), single(seed);
+        for (int i = 0; i < pending; ++i) {
+          batch.normal();
+          single.normal();
+        }
+        batch.fill_normal(got, n);
+        for (int i = 0; i < n; ++i) want[i] = single.normal();
+        for (int i = 0; i < n; ++i)
+          ASSERT_EQ(std::memcmp(&got[i], &want[i], sizeof(float)), 0)
+              << "seed " << seed << " pending " << pending << " n " << n << " i " << i;
+        const ccge::Rng::State a = batch.state(), b = single.state();
+        ASSERT_EQ(std::memcmp(a.s, b.s, sizeof a.s), 0) << "seed " << seed << " n " << n;
+        ASSERT_EQ(a.has_spare, b.has_spare) << "seed " << seed << " n " << n;
+        if (a.has_spare) {
+          ASSERT_EQ(a.spare_normal, b.spare_normal);
+        }
+        for (int i = 0; i < 5; ++i) ASSERT_EQ(batch.normal(), single.normal());
+        ASSERT_EQ(batch.next_u32(), single.next_u32());
+      }
+    }
+  }
+}
+
+TEST(PortableLog, BranchFreeCoreMatchesTheCheckedLog) {
+  ccge::Rng rng(4);
+  for (int i = 0; i < 100000; ++i) {
+    const float x = i % 2 ? std::exp(rng.uniform(-80.0f, 80.0f)) : rng.uniform() + 0x1.0p-46f;
+    const float a = ccge::detail::portable_log(x), b = ccge::detail::portable_log_normal(x);
+    ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "x = " << x;
+  }
 }
 
 TEST(PortableLog, MatchesStdLogWithinTwoUlp) {

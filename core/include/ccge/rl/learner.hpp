@@ -32,6 +32,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 
 #include "ccge/bytes.hpp"
 #include "ccge/crc32.hpp"
@@ -714,8 +715,12 @@ class Learner {
       noise_ = *fixed_noise_;
       return;
     }
-    for (int j = 0; j < Batch; ++j)
-      for (int i = 0; i < ActSize; ++i) noise_(i, j) = static_cast<T>(rng_.normal());
+    if constexpr (std::is_same_v<T, float>) {
+      rng_.fill_normal(noise_.data(), ActSize * Batch);  // the same draws, column by column
+    } else {
+      for (int j = 0; j < Batch; ++j)
+        for (int i = 0; i < ActSize; ++i) noise_(i, j) = static_cast<T>(rng_.normal());
+    }
   }
 
   void fallback(const T* oracle_action, Decision<T, ActSize>& d) const noexcept {

@@ -148,7 +148,7 @@ inline void pack_panel(const float* a, float* pack, __mmask16 m0, __mmask16 m1) 
 }
 
 // Transposes 16 rows of 16 floats in registers: on return r[k] holds element k of each row.
-inline void transpose16x16(__m512 r[16]) noexcept {
+[[gnu::always_inline]] inline void transpose16x16(__m512 r[16]) noexcept {
   __m512 t[16], u[16];
   for (int i = 0; i < 8; ++i) {
     t[2 * i] = _mm512_unpacklo_ps(r[2 * i], r[2 * i + 1]);

@@ -5,12 +5,12 @@ Usage: scripts/plot_learning.py OUT.png RUN_DIR [RUN_DIR...] [--oracle-level X] 
 
 Each RUN_DIR holds eval.csv and summary.json as `ccge train --out RUN_DIR` writes them. Runs
 are grouped by label ("sac", "ccge-explicit", "ccge-implicit", with the oracle use appended
-when it is not "both", and the lambda, updates per step, batch or hidden width when a group
-mixes several values of it); seeds are what varies inside a group. Top panel: targets reached
-(waypoints) or evaluation return (other tasks) against environment steps; bottom panel: the
-guidance ratio (share of training decisions that executed the oracle's action). --oracle-level
-draws the oracle's own level as a dashed line (e.g. the mean targets reached of `ccge fly
---task waypoints`).
+when it is not "both", and the lambda, updates per step, batch, hidden width or replay capacity
+when a group mixes several values of it); seeds are what varies inside a group. Top panel:
+targets reached (waypoints) or evaluation return (other tasks) against environment steps;
+bottom panel: the guidance ratio (share of training decisions that executed the oracle's
+action). --oracle-level draws the oracle's own level as a dashed line (e.g. the mean targets
+reached of `ccge fly --task waypoints`).
 """
 import argparse
 import csv
@@ -47,6 +47,7 @@ def read_run(run_dir):
         "updates_per_step": config.get("training", {}).get("updates_per_step"),
         "batch": config.get("batch"),
         "hidden": config.get("hidden"),
+        "replay_capacity": config.get("replay_capacity"),
         "seed": config.get("seed"),
         "steps": [int(r["step"]) for r in rows],
         "targets": [float(r["mean_targets"]) for r in rows],
@@ -67,7 +68,8 @@ def base_label(run):
 # Settings that split a label's runs into separate curves when they differ within it, and how
 # the curve's name shows them.
 SPLIT_KEYS = (("lambda", "lambda={:g}"), ("updates_per_step", "updates/step={}"),
-              ("batch", "batch={}"), ("hidden", "hidden={}"))
+              ("batch", "batch={}"), ("hidden", "hidden={}"),
+              ("replay_capacity", "replay={}"))
 
 
 def group_runs(runs):

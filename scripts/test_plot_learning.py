@@ -7,10 +7,11 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import plot_learning  # noqa: E402
 
 
-def run(algo="ccge", uncertainty="explicit", lam=0.1, updates=1, batch=256, hidden=128, seed=1):
+def run(algo="ccge", uncertainty="explicit", lam=0.1, updates=1, batch=256, hidden=128,
+        replay=300000, seed=1):
     return {"algo": algo, "uncertainty": uncertainty if algo == "ccge" else "",
             "oracle_use": "both", "lambda": lam, "updates_per_step": updates, "batch": batch,
-            "hidden": hidden, "seed": seed}
+            "hidden": hidden, "replay_capacity": replay, "seed": seed}
 
 
 def names(runs):
@@ -36,6 +37,9 @@ check(names([run(lam=0.03), run(lam=0.1), run(uncertainty="implicit")]),
 check(names([run(lam=0.03, batch=512), run(lam=0.1, batch=256)]),
       {"ccge-explicit lambda=0.03 batch=512": [1], "ccge-explicit lambda=0.1 batch=256": [1]},
       "two settings")
+check(names([run(replay=500000, seed=1), run(replay=300000, seed=1), run(replay=500000, seed=2)]),
+      {"ccge-explicit replay=500000": [1, 2], "ccge-explicit replay=300000": [1]},
+      "replay capacity")
 # A summary.json without the setting (older runs) is its own curve, not merged or dropped.
 check(names([run(updates=None), run(updates=2)]),
       {"ccge-explicit updates/step=?": [1], "ccge-explicit updates/step=2": [1]},

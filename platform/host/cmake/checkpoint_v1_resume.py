@@ -9,6 +9,8 @@ to an evaluation at or after 2000. Before that, a version-2 file with a damaged 
 record (a step that names no evaluation, or a policy whose own header is corrupt) is refused
 without touching the run directory. `ccge export --best` reproduces best_policy.bin from the
 intact checkpoint, refuses the damaged one, and says a version-1 checkpoint has no best.
+A checkpoint whose descriptor names another replay capacity (as one written by a ccge built
+with another kReplayCapacity would) is refused with both capacities named, nothing changed.
 """
 
 import json
@@ -89,6 +91,28 @@ def main():
         fail("export --best also wrote policy.bin")
     shutil.rmtree(x)
     print("export --best: best_policy.bin reproduced")
+
+    # Another replay capacity in the descriptor (u32 after magic, version, descriptor length,
+    # four u8 and five u32), the CRC-32 made to fit: refused, both named, nothing changes.
+    capacity_at = 8 + 4 + 4 + 4 + 5 * 4
+    (capacity,) = struct.unpack_from("<I", data, capacity_at)
+    summary = json.load(open(os.path.join(d, "summary.json")))
+    if capacity != summary["config"]["replay_capacity"]:
+        fail(f"descriptor capacity {capacity} is not summary.json's "
+             f"{summary['config']['replay_capacity']}")
+    other = 300000 if capacity != 300000 else 500000
+    body = bytearray(data[:-4])
+    struct.pack_into("<I", body, capacity_at, other)
+    open(ckpt, "wb").write(bytes(body) + struct.pack("<I", zlib.crc32(bytes(body))))
+    before = {f: open(os.path.join(d, f), "rb").read() for f in sorted(os.listdir(d))}
+    out = run([ccge, "train", "--resume", d, "--steps", "3000"], expect_rc=1)
+    if f"replay capacity {other} differs from this ccge's {capacity}" not in out:
+        fail("another replay capacity was not named:\n" + out)
+    after = {f: open(os.path.join(d, f), "rb").read() for f in sorted(os.listdir(d))}
+    if before != after:
+        fail("the refused resume changed the run directory")
+    print(f"replay capacity {other} in a checkpoint (this ccge: {capacity}): refused, "
+          "directory unchanged")
 
     # A damaged record (its step names no evaluation) is refused; nothing changes.
     bad = bytearray(state)

@@ -29,8 +29,12 @@ using SupportedSizes = SizeList<NetSizes<64, 64>, NetSizes<128, 128>, NetSizes<1
 inline constexpr int kDefaultHidden = 64;
 inline constexpr int kDefaultBatch = 64;
 
-// The paper's replay buffer (transitions).
-inline constexpr int kReplayCapacity = 300000;
+// The replay store's capacity (transitions). The paper's tables use 300k; its appendix on
+// Ant-v4 finds 500k reduces CCGE's late-run degradation. On QuadX-Waypoints 500k keeps the
+// oracle-guided flights of the first ~170k steps for a whole 500k-step run, and the crash rate
+// over 400-500k falls from 6.9% to 2.1% (20 seeds; docs/results.md, "Replay capacity 500k
+// instead of 300k"). A checkpoint records the capacity; one written with another is refused.
+inline constexpr int kReplayCapacity = 500000;
 
 // Calls f(NetSizes<H, B>{}) for the supported pair (hidden, batch) and returns true, or
 // returns false when the pair is not supported. f is instantiated for every supported pair.

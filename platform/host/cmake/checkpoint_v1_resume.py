@@ -49,10 +49,19 @@ def blobs(data):
     return out
 
 
+def with_crc(body):
+    """The checkpoint file for everything before its CRC-32: body and the CRC that fits it."""
+    return bytes(body) + struct.pack("<I", zlib.crc32(bytes(body)))
+
+
 def rebuild(data, run_state):
     (lo, ln), (po, pn), (ro, rn) = blobs(data)
-    body = bytearray(data[:ro - 8]) + struct.pack("<Q", len(run_state)) + run_state
-    return bytes(body) + struct.pack("<I", zlib.crc32(bytes(body)))
+    return with_crc(bytearray(data[:ro - 8]) + struct.pack("<Q", len(run_state)) + run_state)
+
+
+def files(d):
+    """Every file of the run directory, name to bytes."""
+    return {f: open(os.path.join(d, f), "rb").read() for f in sorted(os.listdir(d))}
 
 
 def main():
@@ -103,12 +112,12 @@ def main():
     other = 300000 if capacity != 300000 else 500000
     body = bytearray(data[:-4])
     struct.pack_into("<I", body, capacity_at, other)
-    open(ckpt, "wb").write(bytes(body) + struct.pack("<I", zlib.crc32(bytes(body))))
-    before = {f: open(os.path.join(d, f), "rb").read() for f in sorted(os.listdir(d))}
+    open(ckpt, "wb").write(with_crc(body))
+    before = files(d)
     out = run([ccge, "train", "--resume", d, "--steps", "3000"], expect_rc=1)
     if f"replay capacity {other} differs from this ccge's {capacity}" not in out:
         fail("another replay capacity was not named:\n" + out)
-    after = {f: open(os.path.join(d, f), "rb").read() for f in sorted(os.listdir(d))}
+    after = files(d)
     if before != after:
         fail("the refused resume changed the run directory")
     print(f"replay capacity {other} in a checkpoint (this ccge: {capacity}): refused, "
@@ -118,11 +127,11 @@ def main():
     bad = bytearray(state)
     struct.pack_into("<q", bad, len(state) - tail + 8, step + 1)
     open(ckpt, "wb").write(rebuild(data, bytes(bad)))
-    before = {f: open(os.path.join(d, f), "rb").read() for f in sorted(os.listdir(d))}
+    before = files(d)
     out = run([ccge, "train", "--resume", d, "--steps", "3000"], expect_rc=1)
     if "best policy names no evaluation" not in out:
         fail("a damaged best-policy record was not named:\n" + out)
-    after = {f: open(os.path.join(d, f), "rb").read() for f in sorted(os.listdir(d))}
+    after = files(d)
     if before != after:
         fail("the refused resume changed the run directory")
     print("damaged best-policy record: refused, directory unchanged")
@@ -135,7 +144,7 @@ def main():
     out = run([ccge, "train", "--resume", d, "--steps", "3000"], expect_rc=1)
     if "cannot resume: the best policy" not in out:
         fail("a damaged best policy was not named:\n" + out)
-    after = {f: open(os.path.join(d, f), "rb").read() for f in sorted(os.listdir(d))}
+    after = files(d)
     after.pop("checkpoint.bin")
     before.pop("checkpoint.bin")
     if before != after:

@@ -6,7 +6,9 @@ Usage: scripts/plot_learning.py OUT.png RUN_DIR [RUN_DIR...] [--oracle-level X] 
 Each RUN_DIR holds eval.csv and summary.json as `ccge train --out RUN_DIR` writes them. Runs
 are grouped by label ("sac", "ccge-explicit", "ccge-implicit", with the oracle use appended
 when it is not "both", and the lambda, updates per step, batch, hidden width or replay capacity
-when a group mixes several values of it); seeds are what varies inside a group. Top panel:
+when a group mixes several values of it, and the observation size: summary.json's, or for runs
+that predate that field the input width in the header of the run's policy.bin); seeds are what
+varies inside a group. Top panel:
 targets reached (waypoints) or evaluation return (other tasks) against environment steps;
 bottom panel: the guidance ratio (share of training decisions that executed the oracle's
 action). --oracle-level draws the oracle's own level as a dashed line (e.g. the mean targets
@@ -16,6 +18,7 @@ import argparse
 import csv
 import json
 import os
+import struct
 import sys
 from collections import OrderedDict
 
@@ -23,6 +26,21 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+
+def policy_input_width(run_dir):
+    """The first width in the header of the run's policy.bin or best_policy.bin (the network's
+    input: the observation size), or None. Header: "CCGE-NET", then uint32 version, scalar
+    size, layers, two activations, then the widths (core/include/ccge/nn/serialize.hpp)."""
+    for name in ("policy.bin", "best_policy.bin"):
+        try:
+            with open(os.path.join(run_dir, name), "rb") as f:
+                head = f.read(32)
+        except OSError:
+            continue
+        if len(head) == 32 and head[:8] == b"CCGE-NET":
+            return struct.unpack_from("<I", head, 28)[0]
+    return None
 
 
 def read_run(run_dir):
@@ -48,6 +66,7 @@ def read_run(run_dir):
         "batch": config.get("batch"),
         "hidden": config.get("hidden"),
         "replay_capacity": config.get("replay_capacity"),
+        "observation_size": config.get("observation_size", policy_input_width(run_dir)),
         "seed": config.get("seed"),
         "steps": [int(r["step"]) for r in rows],
         "targets": [float(r["mean_targets"]) for r in rows],
@@ -69,7 +88,7 @@ def base_label(run):
 # the curve's name shows them.
 SPLIT_KEYS = (("lambda", "lambda={:g}"), ("updates_per_step", "updates/step={}"),
               ("batch", "batch={}"), ("hidden", "hidden={}"),
-              ("replay_capacity", "replay={}"))
+              ("replay_capacity", "replay={}"), ("observation_size", "obs={}"))
 
 
 def group_runs(runs):

@@ -1,17 +1,19 @@
 #!/usr/bin/python3
 """Checks how plot_learning.py splits runs into curves (ctest: plot_learning_groups)."""
 import os
+import struct
 import sys
+import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import plot_learning  # noqa: E402
 
 
 def run(algo="ccge", uncertainty="explicit", lam=0.1, updates=1, batch=256, hidden=128,
-        replay=300000, seed=1):
+        replay=300000, obs=26, seed=1):
     return {"algo": algo, "uncertainty": uncertainty if algo == "ccge" else "",
             "oracle_use": "both", "lambda": lam, "updates_per_step": updates, "batch": batch,
-            "hidden": hidden, "replay_capacity": replay, "seed": seed}
+            "hidden": hidden, "replay_capacity": replay, "observation_size": obs, "seed": seed}
 
 
 def names(runs):
@@ -44,4 +46,26 @@ check(names([run(replay=500000, seed=1), run(replay=300000, seed=1), run(replay=
 check(names([run(updates=None), run(updates=2)]),
       {"ccge-explicit updates/step=?": [1], "ccge-explicit updates/step=2": [1]},
       "missing setting")
+check(names([run(obs=23, seed=1), run(obs=26, seed=1), run(obs=23, seed=2)]),
+      {"ccge-explicit obs=23": [1, 2], "ccge-explicit obs=26": [1]}, "observation size")
+
+# The observation size of a run whose summary.json predates the field: the input width in its
+# policy.bin header (a header as core/include/ccge/nn/serialize.hpp writes it, 35-128-128-8);
+# summary.json's value wins when both exist; no policy file gives None.
+with tempfile.TemporaryDirectory() as d:
+    header = b"CCGE-NET" + struct.pack("<9I", 1, 4, 3, 1, 0, 35, 128, 128, 8)
+    with open(os.path.join(d, "policy.bin"), "wb") as f:
+        f.write(header + bytes(16))
+    with open(os.path.join(d, "eval.csv"), "w") as f:
+        f.write("step,mean_targets,mean_return,guidance_ratio\n10000,0.5,-10,0.3\n")
+    with open(os.path.join(d, "summary.json"), "w") as f:
+        f.write('{"config": {"algo": "ccge", "uncertainty": "explicit"}}')
+    check(plot_learning.read_run(d)["observation_size"], 35, "width from policy.bin")
+    with open(os.path.join(d, "summary.json"), "w") as f:
+        f.write('{"config": {"algo": "ccge", "observation_size": 23}}')
+    check(plot_learning.read_run(d)["observation_size"], 23, "summary.json first")
+    os.remove(os.path.join(d, "policy.bin"))
+    with open(os.path.join(d, "summary.json"), "w") as f:
+        f.write('{"config": {"algo": "ccge"}}')
+    check(plot_learning.read_run(d)["observation_size"], None, "no policy file")
 print("plot_learning groups: PASS")

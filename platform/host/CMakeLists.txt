@@ -28,6 +28,21 @@ option(CCGE_REDUCED_TRAIN_SIZES "ccge train supports only 64/64 and 128/256" OFF
 if(CCGE_REDUCED_TRAIN_SIZES)
   target_compile_definitions(ccge PRIVATE CCGE_REDUCED_TRAIN_SIZES)
 endif()
+# How many of the next targets the Waypoints learner observes (zero-padded once fewer remain):
+# the observation is 20 + 3 N values, a compile-time size of every network. 1 by default since
+# 2026-12-20: docs/results.md ("How many targets the learner observes") measured 1, 2 (every
+# sweep before) and 5; the others build in their own directory, e.g.
+#   cmake --preset release-native -B build/targets2 -DCCGE_WAYPOINTS_OBSERVED_TARGETS=2
+set(CCGE_WAYPOINTS_OBSERVED_TARGETS 1 CACHE STRING
+  "targets the ccge train Waypoints learner observes (1 to 16)")
+if(NOT CCGE_WAYPOINTS_OBSERVED_TARGETS MATCHES "^[0-9]+$" OR CCGE_WAYPOINTS_OBSERVED_TARGETS LESS 1
+   OR CCGE_WAYPOINTS_OBSERVED_TARGETS GREATER 16)
+  message(FATAL_ERROR "CCGE_WAYPOINTS_OBSERVED_TARGETS must be an integer from 1 to 16 (got "
+                      "'${CCGE_WAYPOINTS_OBSERVED_TARGETS}')")
+endif()
+target_compile_definitions(ccge PRIVATE
+  CCGE_WAYPOINTS_OBSERVED_TARGETS=${CCGE_WAYPOINTS_OBSERVED_TARGETS})
+math(EXPR _waypoints_observation_size "20 + 3 * ${CCGE_WAYPOINTS_OBSERVED_TARGETS}")
 
 # The command-line tool, end to end: flying the oracle writes a trajectory; bad input is refused.
 add_test(NAME ccge_fly_waypoints COMMAND ccge fly --task waypoints --episodes 2 --out ${CMAKE_CURRENT_BINARY_DIR}/fly-test)
@@ -94,7 +109,7 @@ add_test(NAME ccge_train_resume_equal_waypoints
 # flown on the wrong task, or a missing file, is refused.
 add_test(NAME ccge_eval_matches_training
   COMMAND ${CMAKE_COMMAND} -DCCGE=$<TARGET_FILE:ccge> -DRUN=${_train_dir}/waypoints
-          -DTASK=waypoints -DEPISODES=5
+          -DTASK=waypoints -DEPISODES=5 -DOBSERVATION_SIZE=${_waypoints_observation_size}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/eval_matches_training.cmake)
 # The same for best_policy.bin and the evaluation that chose it (summary.json best_policy.step).
 add_test(NAME ccge_eval_best_matches_training
@@ -103,14 +118,20 @@ add_test(NAME ccge_eval_best_matches_training
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/eval_matches_training.cmake)
 add_test(NAME ccge_eval_rejects_wrong_task
   COMMAND ccge eval --task hover --policy ${_train_dir}/waypoints)
+add_test(NAME ccge_eval_rejects_wrong_shape
+  COMMAND ccge eval --task pendulum --policy ${_train_dir}/waypoints)
 add_test(NAME ccge_eval_rejects_missing_policy
   COMMAND ccge eval --task waypoints --policy ${_train_dir}/no-such-run)
 set_tests_properties(ccge_eval_matches_training ccge_eval_best_matches_training
-  ccge_eval_rejects_wrong_task PROPERTIES FIXTURES_REQUIRED ccge_train_runs)
+  ccge_eval_rejects_wrong_task ccge_eval_rejects_wrong_shape PROPERTIES
+  FIXTURES_REQUIRED ccge_train_runs)
 # (The message is checked, not just a failing exit: a missing file must not pass for a shape
-# mismatch.)
+# mismatch.) Hover takes as many inputs as Waypoints observing one target, so the Waypoints
+# policy fits Hover's networks and is refused by its run's summary.json; Pendulum's do not fit.
 set_tests_properties(ccge_eval_rejects_wrong_task PROPERTIES
-  PASS_REGULAR_EXPRESSION "refusing .*not a hover policy \\(observation 23, action 4")
+  PASS_REGULAR_EXPRESSION "refusing .*its run \\(summary.json\\) trained on waypoints, not hover")
+set_tests_properties(ccge_eval_rejects_wrong_shape PROPERTIES
+  PASS_REGULAR_EXPRESSION "refusing .*not a pendulum policy \\(observation 3, action 1")
 set_tests_properties(ccge_eval_rejects_missing_policy PROPERTIES
   PASS_REGULAR_EXPRESSION "ccge eval: cannot open .*no-such-run")
 # The learning-curve script on the runs above (system python3 with matplotlib).

@@ -1,7 +1,8 @@
 // Host side of fw_exported_policy, compiled and run at build time: a deterministic actor of
-// the waypoints learner's shape (26-64-64-8, ReLU) written as a C++ header by the same writer
-// `ccge train` and `ccge export` use (platform/host/include/ccge_host/policy_export.hpp),
-// with probe inputs and the host's forward-pass outputs.
+// a waypoints learner's shape (26-64-64-8, ReLU: two observed targets) written as a C++ header
+// by the same writer `ccge train` and `ccge export` use
+// (platform/host/include/ccge_host/policy_export.hpp), with probe inputs and the host's
+// forward-pass outputs.
 #include <cstdio>
 #include <string>
 

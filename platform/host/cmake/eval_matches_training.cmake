@@ -1,16 +1,27 @@
 # ctest: `ccge eval` of a finished run's saved policy reproduces the evaluation it came from.
 #   cmake -DCCGE=<ccge> -DRUN=<run directory> -DTASK=<task> -DEPISODES=<its --eval-episodes>
-#         [-DWHICH=best] -P eval_matches_training.cmake
+#         [-DWHICH=best] [-DOBSERVATION_SIZE=<n>] -P eval_matches_training.cmake
 # By default the policy is policy.bin and the evaluation eval.csv's last row (the run must have
 # evaluated at its last step, the policy it exported); with WHICH=best it is best_policy.bin
 # and the row of the step summary.json names for it. Return, targets, crash rate and length of
 # the policy on the same EPISODES episodes must equal that row exactly (both are printed with
 # %.9g): same episodes, same network, same arithmetic.
+# With OBSERVATION_SIZE, summary.json must record it: the size the build was configured for
+# (CCGE_WAYPOINTS_OBSERVED_TARGETS) is the one the run's networks were compiled with.
 foreach(v CCGE RUN TASK EPISODES)
   if(NOT DEFINED ${v})
     message(FATAL_ERROR "eval_matches_training.cmake: -D${v}=... is required")
   endif()
 endforeach()
+if(DEFINED OBSERVATION_SIZE)
+  file(READ ${RUN}/summary.json run_summary)
+  string(JSON recorded GET "${run_summary}" config observation_size)
+  if(NOT recorded EQUAL OBSERVATION_SIZE)
+    message(FATAL_ERROR "summary.json records observation_size ${recorded}, the build was "
+                        "configured for ${OBSERVATION_SIZE}")
+  endif()
+  message(STATUS "observation_size: ${recorded}")
+endif()
 if(WHICH STREQUAL "best")
   set(policy_file ${RUN}/best_policy.bin)
   file(READ ${RUN}/summary.json run_summary)

@@ -166,6 +166,24 @@ int evaluate_policy(const EvalOptions& o, const std::string& path,
 }
 
 // Tries the policy file as the task's actor at each hidden width `ccge train` supports.
+// The task named by the summary.json beside a policy file (`ccge train` writes its config's
+// "task": "<name>"), or an empty string when there is none. A policy blob records its shape,
+// not its task, and two tasks can share a shape (Waypoints observing one target and Hover both
+// take 23 inputs), so the run directory is what tells them apart.
+std::string recorded_task(const std::string& policy_path) {
+  const std::filesystem::path summary =
+      std::filesystem::path(policy_path).parent_path() / "summary.json";
+  std::vector<std::uint8_t> bytes;
+  if (!read_file(summary.string(), bytes).empty()) return {};
+  const std::string text(bytes.begin(), bytes.end());
+  const std::string key = "\"task\": \"";
+  const std::size_t at = text.find(key);
+  if (at == std::string::npos) return {};
+  const std::size_t from = at + key.size();
+  const std::size_t end = text.find('"', from);
+  return end == std::string::npos ? std::string() : text.substr(from, end - from);
+}
+
 template <typename Task>
 int evaluate_task(const EvalOptions& o, const std::string& path,
                   const std::vector<std::uint8_t>& bytes) {
@@ -177,6 +195,14 @@ int evaluate_task(const EvalOptions& o, const std::string& path,
     auto policy = std::make_unique<Policy>();
     const nn::LoadError e = nn::load(policy->net(), bytes.data(), bytes.size());
     if (e == nn::LoadError::Ok) {
+      const std::string trained_on = recorded_task(path);
+      if (!trained_on.empty() && trained_on != train::task_name(Task::kId)) {
+        std::fprintf(stderr,
+                     "ccge eval: refusing '%s': its run (summary.json) trained on %s, not %s\n",
+                     path.c_str(), trained_on.c_str(), train::task_name(Task::kId));
+        rc = 1;
+        return;
+      }
       rc = evaluate_policy<Task, Hidden>(o, path, std::move(policy));
     } else if (e != nn::LoadError::ShapeMismatch) {
       std::fprintf(stderr, "ccge eval: refusing '%s': %s\n", path.c_str(), nn::describe(e));

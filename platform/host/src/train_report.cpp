@@ -203,6 +203,7 @@ std::string summary_json(const SummaryInfo& i) {
   j.integer("hidden", s.hidden);
   j.integer("batch", s.batch);
   j.integer("replay_capacity", kReplayCapacity);
+  j.integer("observation_size", i.observation_size);
   j.begin("learner");
   j.flt("gamma", c.gamma);
   j.flt("tau", c.tau);

@@ -73,6 +73,7 @@ struct SummaryInfo {
   const RunSettings* settings = nullptr;
   const rl::LearnerConfig* learner = nullptr;
   float target_entropy = 0.0f;  // the value in use
+  int observation_size = 0;     // the task's, as compiled (Waypoints: 20 + 3 observed targets)
   const std::vector<EvalRow>* rows = nullptr;
   bool targets_task = false;
   bool finished = false;  // false while training (summary.json is refreshed at evaluations)

@@ -352,7 +352,14 @@ class Session {
 
   void print_start(bool resume) const {
     const rl::LearnerConfig& c = learner_->config();
-    std::printf("ccge train: %s, %s", task_name(Task::kId), algo_name(settings_.algo));
+    std::printf("ccge train: %s", task_name(Task::kId));
+    if constexpr (Task::kId == TaskId::Waypoints) {
+      if (Env::kObservedTargets == 1)
+        std::printf(" (observing the next target)");
+      else
+        std::printf(" (observing the next %d targets)", Env::kObservedTargets);
+    }
+    std::printf(", %s", algo_name(settings_.algo));
     if (settings_.algo == Algo::Ccge)
       std::printf(" (%s uncertainty, oracle %s, lambda %g)", uncertainty_name(c.uncertainty),
                   oracle_use_name(c.oracle), static_cast<double>(c.lambda));
@@ -589,6 +596,7 @@ class Session {
     i.settings = &settings_;
     i.learner = &learner_->config();
     i.target_entropy = learner_->target_entropy();
+    i.observation_size = Env::kObservationSize;
     i.rows = &state_.rows;
     i.targets_task = Task::kId == TaskId::Waypoints;
     i.finished = finished;

@@ -10,7 +10,17 @@
 #include "ccge_sim/quadx_tasks.hpp"
 #include "checkpoint.hpp"
 
+// How many of the next targets the Waypoints learner observes: a compile-time size of every
+// network, so a build option rather than a flag. Its one definition (default 1) is the CMake
+// cache variable CCGE_WAYPOINTS_OBSERVED_TARGETS in platform/host/CMakeLists.txt; why 1:
+// docs/results.md, "How many targets the learner observes".
+#ifndef CCGE_WAYPOINTS_OBSERVED_TARGETS
+#error "CCGE_WAYPOINTS_OBSERVED_TARGETS is set by platform/host/CMakeLists.txt"
+#endif
+
 namespace ccge::host::train {
+
+inline constexpr int kWaypointsObservedTargets = CCGE_WAYPOINTS_OBSERVED_TARGETS;
 
 // The PID oracle of a QuadX task, or (plain SAC) nothing: zeros, like rl::NoOracle, so both
 // algorithms share one training-loop type per task.
@@ -31,7 +41,7 @@ class QuadXTaskOracle {
 struct WaypointsTask {
   static constexpr TaskId kId = TaskId::Waypoints;
   static constexpr bool kHasOracle = true;
-  using Env = sim::QuadXWaypoints<2>;
+  using Env = sim::QuadXWaypoints<kWaypointsObservedTargets>;
   using Oracle = QuadXTaskOracle;
   static sim::QuadXWaypointsConfig config() { return {}; }
   static const char* validate() { return sim::validate(config()); }

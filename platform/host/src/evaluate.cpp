@@ -165,7 +165,6 @@ int evaluate_policy(const EvalOptions& o, const std::string& path,
   return 0;
 }
 
-// Tries the policy file as the task's actor at each hidden width `ccge train` supports.
 // The task named by the summary.json beside a policy file (`ccge train` writes its config's
 // "task": "<name>"), or an empty string when there is none. A policy blob records its shape,
 // not its task, and two tasks can share a shape (Waypoints observing one target and Hover both
@@ -184,6 +183,7 @@ std::string recorded_task(const std::string& policy_path) {
   return end == std::string::npos ? std::string() : text.substr(from, end - from);
 }
 
+// Tries the policy file as the task's actor at each hidden width `ccge train` supports.
 template <typename Task>
 int evaluate_task(const EvalOptions& o, const std::string& path,
                   const std::vector<std::uint8_t>& bytes) {
@@ -219,6 +219,11 @@ int evaluate_task(const EvalOptions& o, const std::string& path,
                  path.c_str(), train::task_name(Task::kId), Env::kObservationSize, Env::kActionSize,
                  train::supported_hidden_text().c_str(),
                  nn::describe(nn::LoadError::ShapeMismatch));
+    if constexpr (Task::kId == train::TaskId::Waypoints)
+      std::fprintf(stderr,
+                   "ccge eval: this ccge's Waypoints learner observes %d target(s) (CMake "
+                   "CCGE_WAYPOINTS_OBSERVED_TARGETS; runs before 2026-12-20 observed 2)\n",
+                   Env::kObservedTargets);
     rc = 1;
   }
   return rc;

@@ -66,7 +66,8 @@ def read_run(run_dir):
         "batch": config.get("batch"),
         "hidden": config.get("hidden"),
         "replay_capacity": config.get("replay_capacity"),
-        "observation_size": config.get("observation_size", policy_input_width(run_dir)),
+        "observation_size": (config["observation_size"] if "observation_size" in config
+                             else policy_input_width(run_dir)),
         "seed": config.get("seed"),
         "steps": [int(r["step"]) for r in rows],
         "targets": [float(r["mean_targets"]) for r in rows],

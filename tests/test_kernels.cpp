@@ -280,6 +280,44 @@ TEST(GemmAvx512, RowSumsMatchLoops) {
     for (int i = 0; i < 37; ++i) ASSERT_NEAR(out[i], want[i], 1e-4 * (1 + std::abs(want[i])));
   }
 }
+// The weight gradient with its bias gradient (the row sums of A) in one pass must give the
+// bits of gemm() followed by row_sums(), packed (leading dimension 256, K >= 64) or not, with
+// K a multiple of four or not, overwriting or accumulating.
+template <int M, int N, int K, bool TransposedB, Epilogue E>
+void check_gemm_and_row_sums() {
+  namespace k = ccge::nn::kernels::avx512;
+  constexpr int BK = TransposedB ? N : 1;
+  constexpr int BJ = TransposedB ? 1 : K;
+  alignas(64) static float a[M * K], b[K * N], c_want[M * N], c_got[M * N], s_want[M], s_got[M];
+  alignas(64) static float pack[k::pack_floats(K)];
+  ccge::Rng rng(M * 31 + N * 7 + K);
+  for (float& v : a) v = rng.normal();
+  for (float& v : b) v = rng.normal();
+  for (int accumulate = 0; accumulate < 2; ++accumulate) {
+    for (int i = 0; i < M * N; ++i) c_want[i] = c_got[i] = rng.normal();
+    for (int i = 0; i < M; ++i) s_want[i] = s_got[i] = rng.normal();
+    for (float& v : pack) v = std::nanf("");
+    k::gemm<M, N, K, M, BK, BJ, M, E>(a, b, c_want, nullptr, pack);
+    k::row_sums<M, K>(a, s_want, accumulate != 0);
+    for (float& v : pack) v = std::nanf("");
+    k::gemm_and_row_sums<M, N, K, BK, BJ, E>(a, b, c_got, pack, s_got, accumulate != 0);
+    for (int i = 0; i < M * N; ++i)
+      ASSERT_EQ(c_got[i], c_want[i]) << M << "x" << N << "x" << K << " product " << i;
+    for (int i = 0; i < M; ++i)
+      ASSERT_EQ(s_got[i], s_want[i])
+          << M << "x" << N << "x" << K << " sum " << i << " accumulate " << accumulate;
+  }
+}
+
+TEST(GemmAvx512, WeightAndBiasGradientInOnePassAreBitIdentical) {
+  static_assert(ccge::nn::kernels::avx512::packs_a(256, 256));
+  check_gemm_and_row_sums<256, 20, 256, true, Epilogue::Overwrite>();  // the 20-input layer
+  check_gemm_and_row_sums<256, 256, 256, true, Epilogue::Accumulate>();
+  check_gemm_and_row_sums<256, 13, 70, false, Epilogue::Overwrite>();  // K % 4 != 0
+  check_gemm_and_row_sums<512, 9, 67, true, Epilogue::Accumulate>();
+  check_gemm_and_row_sums<37, 29, 45, true, Epilogue::Overwrite>();  // not packed: two passes
+  check_gemm_and_row_sums<64, 64, 64, true, Epilogue::Accumulate>();
+}
 #else
 TEST(GemmAvx512, MatchesLoopsOnEveryTail) {
   GTEST_SKIP() << "built without AVX-512 (the release-native preset on an AVX-512 machine runs it)";
@@ -290,6 +328,9 @@ TEST(GemmAvx512, TransposedPanelsMatchLoops) { GTEST_SKIP() << "built without AV
 TEST(GemmAvx512, RowSumsMatchLoops) { GTEST_SKIP() << "built without AVX-512"; }
 TEST(GemmAvx512, TransposeMatchesLoops) { GTEST_SKIP() << "built without AVX-512"; }
 TEST(GemmAvx512, TransposedProductsAreBitIdentical) { GTEST_SKIP() << "built without AVX-512"; }
+TEST(GemmAvx512, WeightAndBiasGradientInOnePassAreBitIdentical) {
+  GTEST_SKIP() << "built without AVX-512";
+}
 #endif
 
 }  // namespace

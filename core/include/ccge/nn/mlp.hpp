@@ -528,16 +528,17 @@ class Mlp {
                                 Epilogue::Overwrite>(x.data(), dz.data(), gwt, nullptr,
                                                      ws.pack_scratch());
           kernels::avx512::transpose<kIn<L>, kOut<L>>(gwt, gw.data(), options.accumulate);
+          kernels::avx512::row_sums<kOut<L>, Batch>(dz.data(), gb.data(), options.accumulate);
         } else if (options.accumulate) {
-          kernels::avx512::gemm<kOut<L>, kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>,
-                                Epilogue::Accumulate>(dz.data(), x.data(), gw.data(), nullptr,
-                                                      ws.pack_scratch());
+          // The bias gradient (dz's row sums) with it, from the same pass over dz.
+          kernels::avx512::gemm_and_row_sums<kOut<L>, kIn<L>, Batch, kIn<L>, 1,
+                                             Epilogue::Accumulate>(
+              dz.data(), x.data(), gw.data(), ws.pack_scratch(), gb.data(), true);
         } else {
-          kernels::avx512::gemm<kOut<L>, kIn<L>, Batch, kOut<L>, kIn<L>, 1, kOut<L>,
-                                Epilogue::Overwrite>(dz.data(), x.data(), gw.data(), nullptr,
-                                                     ws.pack_scratch());
+          kernels::avx512::gemm_and_row_sums<kOut<L>, kIn<L>, Batch, kIn<L>, 1,
+                                             Epilogue::Overwrite>(
+              dz.data(), x.data(), gw.data(), ws.pack_scratch(), gb.data(), false);
         }
-        kernels::avx512::row_sums<kOut<L>, Batch>(dz.data(), gb.data(), options.accumulate);
       } else {
         if (options.accumulate) {
           gw.noalias() += dz * x.transpose();

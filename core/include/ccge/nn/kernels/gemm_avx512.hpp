@@ -147,6 +147,44 @@ inline void pack_panel(const float* a, float* pack, __mmask16 m0, __mmask16 m1) 
   }
 }
 
+// pack_panel, also summing each row over k in row_sums' order (four partial sums by k mod 4,
+// the remainder into the first, then (s0 + s1) + (s2 + s3), then + sums when accumulating), so
+// that the result is row_sums' bits: sums[r] (+)= sum_k A(i0 + r, k), masked rows untouched.
+template <int K, int LDA>
+inline void pack_panel_and_row_sums(const float* a, float* pack, __mmask16 m0, __mmask16 m1,
+                                    float* sums, bool accumulate) noexcept {
+  __m512 lo[4], hi[4];
+  for (int r = 0; r < 4; ++r) lo[r] = hi[r] = _mm512_setzero_ps();
+  constexpr int kWhole = K - K % 4;  // k in groups of four, then the rest one by one
+  for (int k = 0; k < kWhole; k += 4) {
+#pragma GCC unroll 4
+    for (int r = 0; r < 4; ++r) {
+      const __m512 v0 = _mm512_maskz_loadu_ps(m0, a + (k + r) * LDA);
+      const __m512 v1 = _mm512_maskz_loadu_ps(m1, a + 16 + (k + r) * LDA);
+      _mm512_store_ps(pack + (k + r) * 32, v0);
+      _mm512_store_ps(pack + (k + r) * 32 + 16, v1);
+      lo[r] = _mm512_add_ps(lo[r], v0);
+      hi[r] = _mm512_add_ps(hi[r], v1);
+    }
+  }
+  for (int k = kWhole; k < K; ++k) {
+    const __m512 v0 = _mm512_maskz_loadu_ps(m0, a + k * LDA);
+    const __m512 v1 = _mm512_maskz_loadu_ps(m1, a + 16 + k * LDA);
+    _mm512_store_ps(pack + k * 32, v0);
+    _mm512_store_ps(pack + k * 32 + 16, v1);
+    lo[0] = _mm512_add_ps(lo[0], v0);
+    hi[0] = _mm512_add_ps(hi[0], v1);
+  }
+  __m512 sum0 = _mm512_add_ps(_mm512_add_ps(lo[0], lo[1]), _mm512_add_ps(lo[2], lo[3]));
+  __m512 sum1 = _mm512_add_ps(_mm512_add_ps(hi[0], hi[1]), _mm512_add_ps(hi[2], hi[3]));
+  if (accumulate) {
+    sum0 = _mm512_add_ps(sum0, _mm512_maskz_loadu_ps(m0, sums));
+    sum1 = _mm512_add_ps(sum1, _mm512_maskz_loadu_ps(m1, sums + 16));
+  }
+  _mm512_mask_storeu_ps(sums, m0, sum0);
+  _mm512_mask_storeu_ps(sums + 16, m1, sum1);
+}
+
 // Transposes 16 rows of 16 floats in registers: on return r[k] holds element k of each row.
 [[gnu::always_inline]] inline void transpose16x16(__m512 r[16]) noexcept {
   __m512 t[16], u[16];
@@ -237,6 +275,38 @@ inline void gemm(const float* a, const float* b, float* c, const float* aux = nu
 // out(i) (+)= sum_j x(i, j) for column-major x (M x N, leading dimension M): the bias gradient.
 // Four column streams at a time, so that the additions do not wait on each other.
 template <int M, int N>
+inline void row_sums(const float* x, float* out, bool accumulate) noexcept;
+
+// gemm<M, N, K, M, BK, BJ, M, E> (E: Overwrite or Accumulate), and also
+// row_sums<M, K>(a, sums, accumulate_sums): the weight gradient dz x^T with the bias gradient,
+// the row sums of dz. Where gemm copies A's panels, the sums are taken in the same pass, from
+// the registers of the copy, instead of a second pass over A (~7 us of the 20-256-256-8 batch
+// 256 training step, docs/benchmarks.md); they are summed in row_sums' order, so the bits are
+// the same either way.
+template <int M, int N, int K, int BK, int BJ, Epilogue E>
+inline void gemm_and_row_sums(const float* a, const float* b, float* c, float* pack, float* sums,
+                              bool accumulate_sums) noexcept {
+  static_assert(E == Epilogue::Overwrite || E == Epilogue::Accumulate,
+                "no auxiliary input here: the products with a bias or a mask take gemm()");
+  if constexpr (packs_a(M, K)) {
+    for (int i0 = 0; i0 < M; i0 += 32) {
+      const int rows = M - i0 < 32 ? M - i0 : 32;
+      const __mmask16 m0 = detail::lane_mask(rows);
+      const __mmask16 m1 = detail::lane_mask(rows - 16);
+      detail::pack_panel_and_row_sums<K, M>(a + i0, pack, m0, m1, sums + i0, accumulate_sums);
+      if (rows > 16) {
+        detail::gemm_panel<2, N, K, 32, BK, BJ, M, E>(pack, b, c + i0, nullptr, m0, m1);
+      } else {
+        detail::gemm_panel<1, N, K, 32, BK, BJ, M, E>(pack, b, c + i0, nullptr, m0, m1);
+      }
+    }
+  } else {
+    gemm<M, N, K, M, BK, BJ, M, E>(a, b, c, nullptr, pack);
+    row_sums<M, K>(a, sums, accumulate_sums);
+  }
+}
+
+template <int M, int N>
 inline void row_sums(const float* x, float* out, bool accumulate) noexcept {
   for (int i0 = 0; i0 < M; i0 += 16) {
     const __mmask16 m = detail::lane_mask(M - i0);
@@ -304,6 +374,10 @@ inline void gemm_transposed_a(const float*, const float*, float*, const float*, 
 }
 template <int M, int N>
 inline void row_sums(const float*, float*, bool) noexcept {
+  static_assert(M < 0, "no AVX-512 on this target: check kernels::avx512::kAvailable first");
+}
+template <int M, int N, int K, int BK, int BJ, Epilogue E>
+inline void gemm_and_row_sums(const float*, const float*, float*, float*, float*, bool) noexcept {
   static_assert(M < 0, "no AVX-512 on this target: check kernels::avx512::kAvailable first");
 }
 template <int M, int N>

@@ -275,14 +275,30 @@ inline void gemm(const float* a, const float* b, float* c, const float* aux = nu
 // out(i) (+)= sum_j x(i, j) for column-major x (M x N, leading dimension M): the bias gradient.
 // Four column streams at a time, so that the additions do not wait on each other.
 template <int M, int N>
-inline void row_sums(const float* x, float* out, bool accumulate) noexcept;
+inline void row_sums(const float* x, float* out, bool accumulate) noexcept {
+  for (int i0 = 0; i0 < M; i0 += 16) {
+    const __mmask16 m = detail::lane_mask(M - i0);
+    __m512 s0 = _mm512_setzero_ps(), s1 = s0, s2 = s0, s3 = s0;
+    int j = 0;
+    for (; j + 4 <= N; j += 4) {
+      s0 = _mm512_add_ps(s0, _mm512_maskz_loadu_ps(m, x + i0 + (j + 0) * M));
+      s1 = _mm512_add_ps(s1, _mm512_maskz_loadu_ps(m, x + i0 + (j + 1) * M));
+      s2 = _mm512_add_ps(s2, _mm512_maskz_loadu_ps(m, x + i0 + (j + 2) * M));
+      s3 = _mm512_add_ps(s3, _mm512_maskz_loadu_ps(m, x + i0 + (j + 3) * M));
+    }
+    for (; j < N; ++j) s0 = _mm512_add_ps(s0, _mm512_maskz_loadu_ps(m, x + i0 + j * M));
+    __m512 sum = _mm512_add_ps(_mm512_add_ps(s0, s1), _mm512_add_ps(s2, s3));
+    if (accumulate) sum = _mm512_add_ps(sum, _mm512_maskz_loadu_ps(m, out + i0));
+    _mm512_mask_storeu_ps(out + i0, m, sum);
+  }
+}
 
 // gemm<M, N, K, M, BK, BJ, M, E> (E: Overwrite or Accumulate), and also
 // row_sums<M, K>(a, sums, accumulate_sums): the weight gradient dz x^T with the bias gradient,
 // the row sums of dz. Where gemm copies A's panels, the sums are taken in the same pass, from
-// the registers of the copy, instead of a second pass over A (~7 us of the 20-256-256-8 batch
-// 256 training step, docs/benchmarks.md); they are summed in row_sums' order, so the bits are
-// the same either way.
+// the registers of the copy, instead of a second pass over A (in the 20-256-256-8 batch-256
+// training step the two separate passes took 4.6 and 7.0 us, docs/benchmarks.md); they are summed
+// in row_sums' order, so the bits are the same either way.
 template <int M, int N, int K, int BK, int BJ, Epilogue E>
 inline void gemm_and_row_sums(const float* a, const float* b, float* c, float* pack, float* sums,
                               bool accumulate_sums) noexcept {
@@ -303,25 +319,6 @@ inline void gemm_and_row_sums(const float* a, const float* b, float* c, float* p
   } else {
     gemm<M, N, K, M, BK, BJ, M, E>(a, b, c, nullptr, pack);
     row_sums<M, K>(a, sums, accumulate_sums);
-  }
-}
-
-template <int M, int N>
-inline void row_sums(const float* x, float* out, bool accumulate) noexcept {
-  for (int i0 = 0; i0 < M; i0 += 16) {
-    const __mmask16 m = detail::lane_mask(M - i0);
-    __m512 s0 = _mm512_setzero_ps(), s1 = s0, s2 = s0, s3 = s0;
-    int j = 0;
-    for (; j + 4 <= N; j += 4) {
-      s0 = _mm512_add_ps(s0, _mm512_maskz_loadu_ps(m, x + i0 + (j + 0) * M));
-      s1 = _mm512_add_ps(s1, _mm512_maskz_loadu_ps(m, x + i0 + (j + 1) * M));
-      s2 = _mm512_add_ps(s2, _mm512_maskz_loadu_ps(m, x + i0 + (j + 2) * M));
-      s3 = _mm512_add_ps(s3, _mm512_maskz_loadu_ps(m, x + i0 + (j + 3) * M));
-    }
-    for (; j < N; ++j) s0 = _mm512_add_ps(s0, _mm512_maskz_loadu_ps(m, x + i0 + j * M));
-    __m512 sum = _mm512_add_ps(_mm512_add_ps(s0, s1), _mm512_add_ps(s2, s3));
-    if (accumulate) sum = _mm512_add_ps(sum, _mm512_maskz_loadu_ps(m, out + i0));
-    _mm512_mask_storeu_ps(out + i0, m, sum);
   }
 }
 

@@ -138,51 +138,41 @@ constexpr __mmask16 lane_mask(int lanes) noexcept {
                                    : static_cast<__mmask16>((1u << lanes) - 1u));
 }
 
-// pack[k * 32 + r] = A(i0 + r, k) for the panel's rows (masked rows stay unread).
-template <int K, int LDA>
-inline void pack_panel(const float* a, float* pack, __mmask16 m0, __mmask16 m1) noexcept {
-  for (int k = 0; k < K; ++k) {
-    _mm512_store_ps(pack + k * 32, _mm512_maskz_loadu_ps(m0, a + k * LDA));
-    _mm512_store_ps(pack + k * 32 + 16, _mm512_maskz_loadu_ps(m1, a + 16 + k * LDA));
-  }
-}
-
-// pack_panel, also summing each row over k in row_sums' order (four partial sums by k mod 4,
-// the remainder into the first, then (s0 + s1) + (s2 + s3), then + sums when accumulating), so
-// that the result is row_sums' bits: sums[r] (+)= sum_k A(i0 + r, k), masked rows untouched.
-template <int K, int LDA>
-inline void pack_panel_and_row_sums(const float* a, float* pack, __mmask16 m0, __mmask16 m1,
-                                    float* sums, bool accumulate) noexcept {
+// pack[k * 32 + r] = A(i0 + r, k) for the panel's rows (masked rows stay unread). With
+// kRowSums, also sums[r] (+)= sum_k A(i0 + r, k) from the same registers, in row_sums' order
+// (four partial sums by k mod 4, the rest into the first, then (s0 + s1) + (s2 + s3), then
+// + sums when accumulating), so that the sums are row_sums' bits; masked rows untouched.
+template <int K, int LDA, bool kRowSums = false>
+inline void pack_panel(const float* a, float* pack, __mmask16 m0, __mmask16 m1,
+                       float* sums = nullptr, bool accumulate = false) noexcept {
   __m512 lo[4], hi[4];
   for (int r = 0; r < 4; ++r) lo[r] = hi[r] = _mm512_setzero_ps();
-  constexpr int kWhole = K - K % 4;  // k in groups of four, then the rest one by one
-  for (int k = 0; k < kWhole; k += 4) {
-#pragma GCC unroll 4
-    for (int r = 0; r < 4; ++r) {
-      const __m512 v0 = _mm512_maskz_loadu_ps(m0, a + (k + r) * LDA);
-      const __m512 v1 = _mm512_maskz_loadu_ps(m1, a + 16 + (k + r) * LDA);
-      _mm512_store_ps(pack + (k + r) * 32, v0);
-      _mm512_store_ps(pack + (k + r) * 32 + 16, v1);
-      lo[r] = _mm512_add_ps(lo[r], v0);
-      hi[r] = _mm512_add_ps(hi[r], v1);
-    }
-  }
-  for (int k = kWhole; k < K; ++k) {
+  auto copy = [&](int k, int r) {  // r: which partial sum (a constant once unrolled)
     const __m512 v0 = _mm512_maskz_loadu_ps(m0, a + k * LDA);
     const __m512 v1 = _mm512_maskz_loadu_ps(m1, a + 16 + k * LDA);
     _mm512_store_ps(pack + k * 32, v0);
     _mm512_store_ps(pack + k * 32 + 16, v1);
-    lo[0] = _mm512_add_ps(lo[0], v0);
-    hi[0] = _mm512_add_ps(hi[0], v1);
+    if constexpr (kRowSums) {
+      lo[r] = _mm512_add_ps(lo[r], v0);
+      hi[r] = _mm512_add_ps(hi[r], v1);
+    }
+  };
+  constexpr int kWhole = K - K % 4;  // k in groups of four, then the rest into the first sum
+  for (int k = 0; k < kWhole; k += 4) {
+#pragma GCC unroll 4
+    for (int r = 0; r < 4; ++r) copy(k + r, r);
   }
-  __m512 sum0 = _mm512_add_ps(_mm512_add_ps(lo[0], lo[1]), _mm512_add_ps(lo[2], lo[3]));
-  __m512 sum1 = _mm512_add_ps(_mm512_add_ps(hi[0], hi[1]), _mm512_add_ps(hi[2], hi[3]));
-  if (accumulate) {
-    sum0 = _mm512_add_ps(sum0, _mm512_maskz_loadu_ps(m0, sums));
-    sum1 = _mm512_add_ps(sum1, _mm512_maskz_loadu_ps(m1, sums + 16));
+  for (int k = kWhole; k < K; ++k) copy(k, 0);
+  if constexpr (kRowSums) {
+    __m512 sum0 = _mm512_add_ps(_mm512_add_ps(lo[0], lo[1]), _mm512_add_ps(lo[2], lo[3]));
+    __m512 sum1 = _mm512_add_ps(_mm512_add_ps(hi[0], hi[1]), _mm512_add_ps(hi[2], hi[3]));
+    if (accumulate) {
+      sum0 = _mm512_add_ps(sum0, _mm512_maskz_loadu_ps(m0, sums));
+      sum1 = _mm512_add_ps(sum1, _mm512_maskz_loadu_ps(m1, sums + 16));
+    }
+    _mm512_mask_storeu_ps(sums, m0, sum0);
+    _mm512_mask_storeu_ps(sums + 16, m1, sum1);
   }
-  _mm512_mask_storeu_ps(sums, m0, sum0);
-  _mm512_mask_storeu_ps(sums + 16, m1, sum1);
 }
 
 // Transposes 16 rows of 16 floats in registers: on return r[k] holds element k of each row.
@@ -244,32 +234,46 @@ inline void gemm_transposed_a(const float* a, const float* b, float* c, const fl
   }
 }
 
+namespace detail {
+
+// gemm's panel loop. kRowSums (packed panels only): also the row sums of A into `sums`, taken
+// while its panels are copied (pack_panel).
+template <int M, int N, int K, int LDA, int BK, int BJ, int LDC, Epilogue E, bool kRowSums>
+inline void gemm_rows(const float* a, const float* b, float* c, const float* aux, float* pack,
+                      float* sums, bool accumulate_sums) noexcept {
+  constexpr bool kPack = packs_a(LDA, K);
+  static_assert(kPack || !kRowSums, "the row sums are taken from the panel copies");
+  constexpr int kAuxRowStep =
+      E == Epilogue::Overwrite || E == Epilogue::Accumulate || E == Epilogue::ColumnBias ? 0 : 1;
+  for (int i0 = 0; i0 < M; i0 += 32) {
+    const int rows = M - i0 < 32 ? M - i0 : 32;
+    const __mmask16 m0 = lane_mask(rows);
+    const __mmask16 m1 = lane_mask(rows - 16);
+    const float* panel_aux = aux == nullptr ? nullptr : aux + i0 * kAuxRowStep;
+    if constexpr (kPack) {
+      pack_panel<K, LDA, kRowSums>(a + i0, pack, m0, m1, kRowSums ? sums + i0 : nullptr,
+                                   accumulate_sums);
+      if (rows > 16) {
+        gemm_panel<2, N, K, 32, BK, BJ, LDC, E>(pack, b, c + i0, panel_aux, m0, m1);
+      } else {
+        gemm_panel<1, N, K, 32, BK, BJ, LDC, E>(pack, b, c + i0, panel_aux, m0, m1);
+      }
+    } else if (rows > 16) {
+      gemm_panel<2, N, K, LDA, BK, BJ, LDC, E>(a + i0, b, c + i0, panel_aux, m0, m1);
+    } else {
+      gemm_panel<1, N, K, LDA, BK, BJ, LDC, E>(a + i0, b, c + i0, panel_aux, m0, m1);
+    }
+  }
+}
+
+}  // namespace detail
+
 // `aux`: the bias (Bias, BiasReLU) or the mask source (ReLUMask), else unused. `pack`: scratch
 // of pack_floats(K) floats when packs_a(LDA, K), else unused (may be null).
 template <int M, int N, int K, int LDA, int BK, int BJ, int LDC, Epilogue E>
 inline void gemm(const float* a, const float* b, float* c, const float* aux = nullptr,
                  float* pack = nullptr) noexcept {
-  constexpr bool kPack = packs_a(LDA, K);
-  constexpr int kAuxRowStep =
-      E == Epilogue::Overwrite || E == Epilogue::Accumulate || E == Epilogue::ColumnBias ? 0 : 1;
-  for (int i0 = 0; i0 < M; i0 += 32) {
-    const int rows = M - i0 < 32 ? M - i0 : 32;
-    const __mmask16 m0 = detail::lane_mask(rows);
-    const __mmask16 m1 = detail::lane_mask(rows - 16);
-    const float* panel_aux = aux == nullptr ? nullptr : aux + i0 * kAuxRowStep;
-    if constexpr (kPack) {
-      detail::pack_panel<K, LDA>(a + i0, pack, m0, m1);
-      if (rows > 16) {
-        detail::gemm_panel<2, N, K, 32, BK, BJ, LDC, E>(pack, b, c + i0, panel_aux, m0, m1);
-      } else {
-        detail::gemm_panel<1, N, K, 32, BK, BJ, LDC, E>(pack, b, c + i0, panel_aux, m0, m1);
-      }
-    } else if (rows > 16) {
-      detail::gemm_panel<2, N, K, LDA, BK, BJ, LDC, E>(a + i0, b, c + i0, panel_aux, m0, m1);
-    } else {
-      detail::gemm_panel<1, N, K, LDA, BK, BJ, LDC, E>(a + i0, b, c + i0, panel_aux, m0, m1);
-    }
-  }
+  detail::gemm_rows<M, N, K, LDA, BK, BJ, LDC, E, false>(a, b, c, aux, pack, nullptr, false);
 }
 
 // out(i) (+)= sum_j x(i, j) for column-major x (M x N, leading dimension M): the bias gradient.
@@ -305,17 +309,8 @@ inline void gemm_and_row_sums(const float* a, const float* b, float* c, float* p
   static_assert(E == Epilogue::Overwrite || E == Epilogue::Accumulate,
                 "no auxiliary input here: the products with a bias or a mask take gemm()");
   if constexpr (packs_a(M, K)) {
-    for (int i0 = 0; i0 < M; i0 += 32) {
-      const int rows = M - i0 < 32 ? M - i0 : 32;
-      const __mmask16 m0 = detail::lane_mask(rows);
-      const __mmask16 m1 = detail::lane_mask(rows - 16);
-      detail::pack_panel_and_row_sums<K, M>(a + i0, pack, m0, m1, sums + i0, accumulate_sums);
-      if (rows > 16) {
-        detail::gemm_panel<2, N, K, 32, BK, BJ, M, E>(pack, b, c + i0, nullptr, m0, m1);
-      } else {
-        detail::gemm_panel<1, N, K, 32, BK, BJ, M, E>(pack, b, c + i0, nullptr, m0, m1);
-      }
-    }
+    detail::gemm_rows<M, N, K, M, BK, BJ, M, E, true>(a, b, c, nullptr, pack, sums,
+                                                      accumulate_sums);
   } else {
     gemm<M, N, K, M, BK, BJ, M, E>(a, b, c, nullptr, pack);
     row_sums<M, K>(a, sums, accumulate_sums);

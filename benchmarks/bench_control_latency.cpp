@@ -1,4 +1,4 @@
-// Per-step latency of the control loop and the throughput of training (issue 5), in the
+// Per-step latency of the control loop and the throughput of training, in the
 // runtime's modes, with the learner idle and busy.
 //
 // The control step: QuadX-Hover with the hover PID oracle and the CCGE rollout decision of a

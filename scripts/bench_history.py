@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Control-latency benchmark history (issue 5): compare the newest run with the previous ones,
+"""Control-latency benchmark history: compare the newest run with the previous ones,
 and draw latency histograms and the history to PNG.
 
   scripts/bench_history.py compare HISTORY [--threshold 0.10] [--window 5] [--strict]

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The runtime's latency and throughput benchmark (issue 5, docs/runtime.md), tracked over time:
+# The runtime's latency and throughput benchmark (docs/runtime.md), tracked over time:
 # runs bench_control_latency (free-running and paced at 1, 4 and 8 kHz; two-core and single-core;
 # learner idle and busy; 10^5 steps each unless STEPS is set), appends the result to
 # benchmarks/history/control_latency.jsonl, compares it with the previous runs (figures worse

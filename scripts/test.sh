@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-bash scripts/setup.sh
+bash scripts/setup.sh --tests
 
 presets=("$@")
 # release-native runs the same tests through the SIMD kernels of this machine (AVX-512 here).

@@ -36,6 +36,88 @@ def write_final(root, name, targets, oracle, diff_se, file="final_eval.json", fi
         json.dump(summary, f)
 
 
+def write_headline_run(root, name, targets, finished=True, interrupted=False, oracle=3.3,
+                       steps=(100000, 200000), eval_csv=True):
+    """A run directory with eval.csv (targets at steps) and summary.json as ccge train writes
+    them: task waypoints, 200000 steps, the oracle's level on the same episodes."""
+    os.makedirs(os.path.join(root, name))
+    if eval_csv:
+        with open(os.path.join(root, name, "eval.csv"), "w") as f:
+            f.write("step,mean_targets,mean_return\n")
+            for step, t in zip(steps, targets):
+                f.write(f"{step},{t},{10 * t}\n")
+    summary = {"finished": finished, "interrupted": interrupted, "steps_done": steps[-1],
+               "config": {"task": "waypoints", "steps": 200000},
+               "oracle": {"mean_targets": oracle}}
+    with open(os.path.join(root, name, "summary.json"), "w") as f:
+        json.dump(summary, f)
+
+
+def headline_checks(tmp):
+    """--headline on hand-made runs: the table, the oracle line, the published column, the
+    figures and every run that is left out with its reason."""
+    h = os.path.join(tmp, "sweep-h")
+    for seed, last in enumerate([1, 2, 3, 4], 1):  # ccge: 1 at 100k, 1 2 3 4 at 200k
+        write_headline_run(h, f"ccge-{seed}", [1, last])
+    write_headline_run(h, "ccge-5", [1], steps=(100000,))  # finished at 100k: no 200k
+    write_headline_run(h, "ccge-6", [9, 9], finished=False)
+    write_headline_run(h, "ccge-7", [9, 9], interrupted=True)
+    write_headline_run(h, "ccge-8", [9, 9], eval_csv=False)
+    write_headline_run(h, "sac-1", [0, 0])
+    write_headline_run(h, "sac-2", [0, 2.5])
+    published = os.path.join(tmp, "published.json")
+    with open(published, "w") as f:
+        json.dump({"ccge": 3.1, "jsrl": "1.2 [0.9, 1.5]"}, f)
+    curves, profile = os.path.join(tmp, "iqm.png"), os.path.join(tmp, "profile.png")
+    runs = sorted(os.path.join(h, n) for n in os.listdir(h))
+    out = run(*runs, extra=("--headline", "--reference", "ccge", "--published", published,
+                            "--curves", curves, "--profile", profile))
+    sys.path.insert(0, os.path.dirname(SCRIPT))
+    import stats
+    # ccge at 100k: five runs of 1 (ccge-5 included): IQM 1, interval [1, 1]. At 200k: 1 2 3 4,
+    # IQM mean(2, 3) = 2.5 (its interval as stats.py gives it). P(ccge > sac) at 200k: ccge's
+    # 1 2 3 4 against sac's 0 and 2.5: 1, 2 beat 0 only, 3 and 4 beat both: 6 of 8 = 0.75.
+    # At 100k every ccge run (1) beats both of sac's 0: 1.
+    low, high = stats.iqm_ci([1, 2, 3, 4])[1]
+    p_low, p_high = stats.probability_of_improvement([1, 2, 3, 4], [0, 2.5])[1]
+    expected = [
+        "| method | task | seeds | IQM at 100k [95% CI] | IQM at 200k [95% CI] | "
+        "P(ccge > it) at 100k [95% CI] | P(ccge > it) at 200k [95% CI] | published |",
+        f"| ccge | waypoints | 5 / 4 | 1.00 [1.00, 1.00] | 2.50 [{low:.2f}, {high:.2f}] | - | - "
+        "| 3.10 |",
+        # sac at 200k: 0 and 2.5, IQM of two = their mean 1.25, resampled: 0, 1.25 or 2.5.
+        f"| sac | waypoints | 2 | 0.00 [0.00, 0.00] | 1.25 [0.00, 2.50] | 1.00 [1.00, 1.00] | "
+        f"0.75 [{p_low:.2f}, {p_high:.2f}] | - |",
+        "| jsrl | - | 0 | - | - | - | - | 1.2 [0.9, 1.5] |",
+        "Oracle on the same evaluation episodes (mean_targets): waypoints 3.30 (7 runs)",
+        f"IQM curves: {curves}", f"Performance profiles at 200k: {profile}",
+        "Not included:",
+        f"- {h}/ccge-6: not finished (summary.json \"finished\": false, at step 200000 of 200000)",
+        f"- {h}/ccge-7: interrupted at step 200000 of 200000 (ccge train --resume continues it)",
+        f"- {h}/ccge-8: no eval.csv",
+        f"- {h}/ccge-5 at 200k: no evaluation at step 200000 (its last is 100000)",
+    ]
+    for line in expected:
+        assert line in out, f"missing {line!r} in:\n{out}"
+    for png in (curves, profile):
+        with open(png, "rb") as f:
+            assert f.read(8) == b"\x89PNG\r\n\x1a\n", png
+    # Bad input is refused with the flag named, exit 2.
+    for extra, message in [
+            (("--headline", "--reference", "awac"), "--reference awac: no such group among the "
+             "runs (ccge, sac)"),
+            (("--headline", "--metric", "speed"), "--metric speed: no such column in "),
+            (("--headline", "--published", os.path.join(tmp, "none.json")), "--published "),
+            (("--curves", curves), "--curves belongs to the --headline report"),
+            (("--steps", "10k"), "--steps wants positive step counts")]:
+        refused = subprocess.run([sys.executable, SCRIPT, *runs, *extra],
+                                 capture_output=True, text=True)
+        assert refused.returncode == 2 and message in refused.stderr, (extra, refused.stderr)
+    # The default report names a run without eval.csv too.
+    default = run(os.path.join(h, "ccge-1"), os.path.join(h, "ccge-8"))
+    assert f"Not included:\n- {h}/ccge-8: no eval.csv" in default, default
+
+
 def run(*dirs, extra=()):
     return subprocess.run([sys.executable, SCRIPT, *dirs, "--steps", "100000,200000", *extra],
                           check=True, capture_output=True, text=True).stdout
@@ -128,6 +210,7 @@ def main():
                                       "--guidance-window", bad], capture_output=True, text=True)
             assert refused.returncode == 2 and f"--guidance-window wants two step counts A,B " \
                 f"with 0 <= A < B, got '{bad}'" in refused.stderr, refused.stderr
+        headline_checks(tmp)
     print("summarize_results: ok")
 
 

@@ -113,7 +113,7 @@ TEST(Learning, SacSolvesPendulumWithin20kSteps) {
   EXPECT_GE(solved, 4);
 }
 
-// Two-core training reaches the return of single-threaded training (issue 5): the same
+// Two-core training reaches the return of single-threaded training: the same
 // criterion (4 of 5 seeds above -200), and a mean best return within 10 of it.
 TEST(Learning, TwoCorePendulumReachesTheSingleThreadedReturn) {
   ccge::host::enable_flush_to_zero();

@@ -1,4 +1,4 @@
-// The two-core runtime's building blocks (issue 5): the SPSC transition queue and the parameter
+// The two-core runtime's building blocks: the SPSC transition queue and the parameter
 // snapshot, single-threaded for their contracts and under concurrent stress for their claims
 // (order, contents, exact drop counts, no torn or out-of-order snapshots). ctest label
 // "runtime"; the tsan preset runs these under ThreadSanitizer.

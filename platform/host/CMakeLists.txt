@@ -7,7 +7,7 @@ target_include_directories(ccge_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ccge_host PUBLIC ccge::core)
 ccge_target_warnings(ccge_host)
 
-# The two-core runtime's host side (issue 5): thread placement, real-time scheduling where
+# The two-core runtime's host side: thread placement, real-time scheduling where
 # permitted, the monotonic clock and the absolute-deadline pacer. A library of its own so that
 # users of ccge::host do not link pthreads for it.
 find_package(Threads REQUIRED)
@@ -17,21 +17,51 @@ target_include_directories(ccge_host_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(ccge_host_runtime PUBLIC ccge::core Threads::Threads)
 ccge_target_warnings(ccge_host_runtime)
 
-add_executable(ccge src/main.cpp src/demo.cpp src/fly.cpp src/evaluate.cpp
-  src/train.cpp src/checkpoint.cpp src/train_report.cpp
-  src/train_waypoints.cpp src/train_hover.cpp src/train_pendulum.cpp)
-target_link_libraries(ccge PRIVATE ccge::host ccge::host_runtime ccge::sim CLI11::CLI11)
+# The `ccge` tool. Only the sized part of a run (sized_run_impl.hpp: the learner, the loop, the
+# environments and the runtime of one task and (hidden, batch) pair) is a template; each
+# combination built is a translation unit generated from sized_instance.cpp.in, and
+# sized_registry.cpp lists them. CCGE_TRAIN_SIZES says which (hidden, batch) pairs: every task
+# gets each pair, so each pair adds three learner instantiations to the build. The defaults
+# are what `ccge train` uses (waypoints 128/256, hover and pendulum 64/64); other pairs, e.g.
+#   cmake --preset release-native -DCCGE_TRAIN_SIZES="64/64;128/128;128/256;128/512;256/256"
+find_package(nlohmann_json 3.10 REQUIRED)
+set(CCGE_TRAIN_SIZES "64/64;128/256" CACHE STRING
+  "the (hidden/batch) pairs ccge train is built for, e.g. 64/64;128/256")
+set(_sized_sources)
+set(_sized_table "")
+foreach(_pair IN LISTS CCGE_TRAIN_SIZES)
+  if(NOT _pair MATCHES "^([0-9]+)/([0-9]+)$")
+    message(FATAL_ERROR "CCGE_TRAIN_SIZES: '${_pair}' is not HIDDEN/BATCH (e.g. 64/64)")
+  endif()
+  set(HIDDEN ${CMAKE_MATCH_1})
+  set(BATCH ${CMAKE_MATCH_2})
+  foreach(_task Waypoints Hover Pendulum)
+    string(TOLOWER ${_task} _name)
+    set(TASK_TYPE ${_task}Task)
+    set(FUNCTION make_sized_run_${_name}_${HIDDEN}_${BATCH})
+    set(POLICY_FUNCTION make_sized_policy_${_name}_${HIDDEN}_${BATCH})
+    set(_file ${CMAKE_CURRENT_BINARY_DIR}/sized/${_name}_${HIDDEN}_${BATCH}.cpp)
+    configure_file(src/sized_instance.cpp.in ${_file} @ONLY)
+    list(APPEND _sized_sources ${_file})
+    string(APPEND _sized_table
+      "CCGE_SIZED(${_task}, ${HIDDEN}, ${BATCH}, ${FUNCTION}, ${POLICY_FUNCTION})\n")
+  endforeach()
+endforeach()
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/sized/sized_table.inc.new "${_sized_table}")
+file(COPY_FILE ${CMAKE_CURRENT_BINARY_DIR}/sized/sized_table.inc.new
+     ${CMAKE_CURRENT_BINARY_DIR}/sized/sized_table.inc ONLY_IF_DIFFERENT)
+
+add_executable(ccge src/main.cpp src/demo.cpp src/fly.cpp src/evaluate.cpp src/episodes.cpp
+  src/train.cpp src/training_run.cpp src/run_files.cpp src/run_settings.cpp src/checkpoint.cpp
+  src/console.cpp src/field_options.cpp src/signals.cpp src/sized_registry.cpp
+  ${_sized_sources})
+target_include_directories(ccge PRIVATE src ${CMAKE_CURRENT_BINARY_DIR}/sized)
+target_link_libraries(ccge PRIVATE ccge::host ccge::host_runtime ccge::sim CLI11::CLI11
+  nlohmann_json::nlohmann_json)
 ccge_target_warnings(ccge)
-# The sanitizer presets build `ccge train` for two (hidden, batch) pairs instead of all of them
-# (src/train_sizes.hpp): each pair is a full learner instantiation, slow to compile instrumented.
-option(CCGE_REDUCED_TRAIN_SIZES "ccge train supports only 64/64 and 128/256" OFF)
-if(CCGE_REDUCED_TRAIN_SIZES)
-  target_compile_definitions(ccge PRIVATE CCGE_REDUCED_TRAIN_SIZES)
-endif()
 # How many of the next targets the Waypoints learner observes (zero-padded once fewer remain):
-# the observation is 20 + 3 N values, a compile-time size of every network. 1 by default since
-# 2026-12-20: docs/results.md ("How many targets the learner observes") measured 1, 2 (every
-# sweep before) and 5; the others build in their own directory, e.g.
+# the observation is 20 + 3 N values, a compile-time size of every network. docs/results.md
+# measures 1, 2 and 5; the others build in their own directory, e.g.
 #   cmake --preset release-native -B build/targets2 -DCCGE_WAYPOINTS_OBSERVED_TARGETS=2
 set(CCGE_WAYPOINTS_OBSERVED_TARGETS 1 CACHE STRING
   "targets the ccge train Waypoints learner observes (1 to 16)")
@@ -52,17 +82,21 @@ set_tests_properties(ccge_fly_rejects_bad_task PROPERTIES WILL_FAIL TRUE)
 add_test(NAME ccge_demo_short COMMAND ccge demo --steps 200 --out ${CMAKE_CURRENT_BINARY_DIR}/demo-test)
 set_tests_properties(ccge_demo_short PROPERTIES PASS_REGULAR_EXPRESSION "reloaded: grid MSE")
 
-# `ccge train` and `ccge export`, end to end (short budgets).
+# `ccge train` and `ccge export`, end to end (short budgets; 64/64 where the size does not
+# matter). Every test of this directory requires ccge_train_clean, which empties it first: a
+# run directory that holds a run is refused by a new run.
 set(_train_dir ${CMAKE_CURRENT_BINARY_DIR}/train-test)
+add_test(NAME ccge_train_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${_train_dir})
+set_tests_properties(ccge_train_clean PROPERTIES FIXTURES_SETUP ccge_train_clean)
 add_test(NAME ccge_train_pendulum
   COMMAND ccge train --task pendulum --algo sac --steps 3000 --eval-every 1000
           --out ${_train_dir}/pendulum)
 set_tests_properties(ccge_train_pendulum PROPERTIES FIXTURES_SETUP ccge_train_runs)
 add_test(NAME ccge_train_waypoints_ccge
-  COMMAND ccge train --task waypoints --algo ccge --steps 3000 --eval-every 1000
-          --eval-episodes 5 --out ${_train_dir}/waypoints)
+  COMMAND ccge train --task waypoints --algo ccge --hidden 64 --batch 64 --steps 3000
+          --eval-every 1000 --eval-episodes 5 --final-episodes 5 --out ${_train_dir}/waypoints)
 set_tests_properties(ccge_train_waypoints_ccge PROPERTIES FIXTURES_SETUP ccge_train_runs)
-# Two-core runtime (issue 5): control loop and learner on two threads (cores 0 and 1; where a
+# Two-core runtime: control loop and learner on two threads (cores 0 and 1; where a
 # core is missing the thread runs unpinned and says so), then a resume of that run with the
 # single-core runtime.
 add_test(NAME ccge_train_pendulum_two_core
@@ -104,26 +138,14 @@ add_test(NAME ccge_train_resume_equal
 add_test(NAME ccge_train_resume_equal_waypoints
   COMMAND ${CMAKE_COMMAND} -DCCGE=$<TARGET_FILE:ccge> -DDIR=${_train_dir}/resume-waypoints
           -DTASK=waypoints -DALGO=ccge -DSTEPS=4000 -DSPLIT=2500 -DCKPT=1000
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/train_resume_equal.cmake)
-# `ccge eval` of the Waypoints run's policy reproduces its last evaluation exactly; a policy
-# flown on the wrong task, or a missing file, is refused.
-add_test(NAME ccge_eval_matches_training
-  COMMAND ${CMAKE_COMMAND} -DCCGE=$<TARGET_FILE:ccge> -DRUN=${_train_dir}/waypoints
-          -DTASK=waypoints -DEPISODES=5 -DOBSERVATION_SIZE=${_waypoints_observation_size}
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/eval_matches_training.cmake)
-# The same for best_policy.bin and the evaluation that chose it (summary.json best_policy.step).
-add_test(NAME ccge_eval_best_matches_training
-  COMMAND ${CMAKE_COMMAND} -DCCGE=$<TARGET_FILE:ccge> -DRUN=${_train_dir}/waypoints
-          -DTASK=waypoints -DEPISODES=5 -DWHICH=best
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/eval_matches_training.cmake)
+          "-DEXTRA=--hidden;64;--batch;64" -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/train_resume_equal.cmake)
 add_test(NAME ccge_eval_rejects_wrong_task
   COMMAND ccge eval --task hover --policy ${_train_dir}/waypoints)
 add_test(NAME ccge_eval_rejects_wrong_shape
   COMMAND ccge eval --task pendulum --policy ${_train_dir}/waypoints)
 add_test(NAME ccge_eval_rejects_missing_policy
   COMMAND ccge eval --task waypoints --policy ${_train_dir}/no-such-run)
-set_tests_properties(ccge_eval_matches_training ccge_eval_best_matches_training
-  ccge_eval_rejects_wrong_task ccge_eval_rejects_wrong_shape PROPERTIES
+set_tests_properties(ccge_eval_rejects_wrong_task ccge_eval_rejects_wrong_shape PROPERTIES
   FIXTURES_REQUIRED ccge_train_runs)
 # (The message is checked, not just a failing exit: a missing file must not pass for a shape
 # mismatch.) Hover takes as many inputs as Waypoints observing one target, so the Waypoints
@@ -134,9 +156,27 @@ set_tests_properties(ccge_eval_rejects_wrong_shape PROPERTIES
   PASS_REGULAR_EXPRESSION "refusing .*not a pendulum policy \\(observation 3, action 1")
 set_tests_properties(ccge_eval_rejects_missing_policy PROPERTIES
   PASS_REGULAR_EXPRESSION "ccge eval: cannot open .*no-such-run")
+set_property(TEST ccge_train_pendulum ccge_train_waypoints_ccge ccge_train_pendulum_two_core
+  ccge_train_pendulum_two_core_resume ccge_train_rejects_bad_lambda
+  ccge_train_rejects_unsupported_sizes ccge_train_rejects_pendulum_ccge
+  ccge_train_rejects_flags_on_resume ccge_train_rejects_two_core_flags_without_two_core
+  ccge_train_corrupt_checkpoint ccge_train_resume_equal ccge_train_resume_equal_waypoints
+  ccge_eval_rejects_wrong_task ccge_eval_rejects_wrong_shape ccge_eval_rejects_missing_policy
+  APPEND PROPERTY FIXTURES_REQUIRED ccge_train_clean)
 # The learning-curve script on the runs above (system python3 with matplotlib).
 find_program(CCGE_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(CCGE_SYSTEM_PYTHON)
+  # `ccge eval` of the Waypoints run's policy reproduces its last evaluation exactly, and of
+  # best_policy.bin the evaluation that chose it (summary.json best_policy.step).
+  add_test(NAME ccge_eval_matches_training
+    COMMAND ${CCGE_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/eval_matches_training.py
+            $<TARGET_FILE:ccge> ${_train_dir}/waypoints waypoints 5
+            --observation-size ${_waypoints_observation_size})
+  add_test(NAME ccge_eval_best_matches_training
+    COMMAND ${CCGE_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/eval_matches_training.py
+            $<TARGET_FILE:ccge> ${_train_dir}/waypoints waypoints 5 best)
+  set_tests_properties(ccge_eval_matches_training ccge_eval_best_matches_training PROPERTIES
+    FIXTURES_REQUIRED ccge_train_runs PASS_REGULAR_EXPRESSION "eval matches training: PASS")
   add_test(NAME ccge_plot_learning
     COMMAND ${CCGE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/plot_learning.py
             ${_train_dir}/learning.png ${_train_dir}/waypoints --oracle-level 3.0)
@@ -146,10 +186,21 @@ if(CCGE_SYSTEM_PYTHON)
   # damaged best-policy record is refused.
   add_test(NAME ccge_train_resume_checkpoint_v1
     COMMAND ${CCGE_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/checkpoint_v1_resume.py
-            $<TARGET_FILE:ccge> ${_train_dir}/checkpoint-v1)
+            $<TARGET_FILE:ccge> ${_train_dir}/checkpoint-v1
+            ${PROJECT_SOURCE_DIR}/tests/data/checkpoint-format-1)
   set_tests_properties(ccge_train_resume_checkpoint_v1 PROPERTIES
     PASS_REGULAR_EXPRESSION "checkpoint version 1 resume: PASS")
+  # A checkpoint of the first format continues exactly as the ccge that wrote it continued it.
+  add_test(NAME ccge_train_resume_checkpoint_format_1
+    COMMAND ${CCGE_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/checkpoint_format_1.py
+            $<TARGET_FILE:ccge> ${PROJECT_SOURCE_DIR}/tests/data/checkpoint-format-1
+            ${_train_dir}/checkpoint-format-1)
+  set_tests_properties(ccge_train_resume_checkpoint_format_1 PROPERTIES
+    PASS_REGULAR_EXPRESSION "checkpoint format 1: .*PASS")
   # Which runs the plot draws as one curve, on hand-made runs.
+  set_property(TEST ccge_eval_matches_training ccge_eval_best_matches_training ccge_plot_learning
+    ccge_train_resume_checkpoint_v1 ccge_train_resume_checkpoint_format_1
+    APPEND PROPERTY FIXTURES_REQUIRED ccge_train_clean)
   add_test(NAME plot_learning_groups
     COMMAND ${CCGE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/test_plot_learning.py)
   set_tests_properties(plot_learning_groups PROPERTIES
@@ -157,4 +208,64 @@ if(CCGE_SYSTEM_PYTHON)
   # The results table and comparisons of docs/results.md, on hand-made runs.
   add_test(NAME summarize_results
     COMMAND ${CCGE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/test_summarize_results.py)
+  # Statistics (stats.py) on hand-worked data; seed sweeps (sweep.py) locally and on a real Slurm.
+  add_test(NAME stats COMMAND ${CCGE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/test_stats.py)
+  add_test(NAME sweep_local
+    COMMAND ${CCGE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/test_sweep_local.py
+            $<TARGET_FILE:ccge>)
+  set_tests_properties(sweep_local PROPERTIES PROCESSORS 2 TIMEOUT 300)
+  add_test(NAME sweep_slurm
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/test_sweep_slurm.sh $<TARGET_FILE:ccge>)
+  set_tests_properties(sweep_slurm PROPERTIES LABELS slurm PROCESSORS 2 TIMEOUT 300)
 endif()
+
+# --- SITL: the host's end of the link to the learning firmware (src/sitl/) ------------------
+# SitlTarget (QEMU, the UART socket, the protocol client) and sitl_run, which flies QuadX-Hover
+# against the image. The smoke test needs the image: the host build makes it from this source
+# tree with the Cortex-M7 toolchain (CCGE_SITL_BUILD_FIRMWARE, off in sanitizer builds), or
+# CCGE_SITL_FIRMWARE names one; without either the test reports itself skipped.
+add_library(ccge_sitl STATIC src/sitl/sitl_target.cpp)
+target_include_directories(ccge_sitl PUBLIC src/sitl)
+target_link_libraries(ccge_sitl PUBLIC ccge::core)
+ccge_target_warnings(ccge_sitl)
+add_executable(sitl_run src/sitl/sitl_run.cpp)
+target_link_libraries(sitl_run PRIVATE ccge_sitl ccge::sim CLI11::CLI11)
+ccge_target_warnings(sitl_run)
+
+find_program(CCGE_ARM_CXX arm-none-eabi-g++)
+if(CCGE_SANITIZE OR NOT CCGE_ARM_CXX)
+  set(_sitl_build_default OFF)
+else()
+  set(_sitl_build_default ON)
+endif()
+option(CCGE_SITL_BUILD_FIRMWARE "build fw_sitl.elf (Cortex-M7) for the SITL smoke test"
+       ${_sitl_build_default})
+set(CCGE_SITL_FIRMWARE "" CACHE FILEPATH "a fw_sitl.elf for the SITL smoke test (instead of building one)")
+if(CCGE_SITL_FIRMWARE)
+  set(_sitl_image ${CCGE_SITL_FIRMWARE})
+elseif(CCGE_SITL_BUILD_FIRMWARE)
+  include(ExternalProject)
+  set(_sitl_fw_dir ${CMAKE_BINARY_DIR}/sitl-firmware-m7)
+  set(_sitl_image ${_sitl_fw_dir}/platform/cortex-m/sitl/fw_sitl.elf)
+  ExternalProject_Add(sitl_firmware
+    SOURCE_DIR ${PROJECT_SOURCE_DIR}
+    BINARY_DIR ${_sitl_fw_dir}
+    CMAKE_ARGS -DCMAKE_TOOLCHAIN_FILE=${PROJECT_SOURCE_DIR}/cmake/toolchain-cortex-m7.cmake
+               -DCMAKE_BUILD_TYPE=Release "-DCMAKE_CXX_FLAGS_RELEASE=-O3 -DNDEBUG"
+               "-DCMAKE_C_FLAGS_RELEASE=-O2 -DNDEBUG" -DCCGE_WERROR=${CCGE_WERROR}
+    BUILD_COMMAND ${CMAKE_COMMAND} --build ${_sitl_fw_dir} --target fw_sitl
+    INSTALL_COMMAND ""
+    BUILD_ALWAYS ON
+    BUILD_BYPRODUCTS ${_sitl_image})
+else()
+  set(_sitl_image ${CMAKE_BINARY_DIR}/sitl-firmware-m7/platform/cortex-m/sitl/fw_sitl.elf)
+endif()
+# A few hundred steps with updates and two evaluations over the real UART link: protocol
+# counters, zero heap requests, finite statistics, and the fetched policy's actions against the
+# target's (1e-4 relative); sitl_run exits non-zero on any failed check.
+add_test(NAME sitl_smoke
+  COMMAND sitl_run --firmware ${_sitl_image} --skip-if-missing --steps 300 --eval-every 150
+          --eval-episodes 2 --learning-starts 100 --seed 1 --timeout 120
+          --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-smoke)
+set_tests_properties(sitl_smoke PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 LABELS sitl
+  PASS_REGULAR_EXPRESSION "sitl_run: PASS" SKIP_REGULAR_EXPRESSION "sitl_run: SKIPPED")

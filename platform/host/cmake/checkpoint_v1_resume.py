@@ -1,14 +1,17 @@
-"""ctest: a checkpoint written before best-policy tracking (run state version 1) still resumes.
+"""ctest: the best-policy record of checkpoints, and a checkpoint written before best-policy
+tracking (run state version 1) still resumes.
 
-    python3 checkpoint_v1_resume.py <ccge> <dir>
+    python3 checkpoint_v1_resume.py <ccge> <dir> <fixture dir>
 
-Trains Pendulum for 2000 steps, rewrites its checkpoint as a run-state-version-1 file (the best
-policy record removed, lengths and CRC-32 fixed), resumes it to 3000 steps and checks that the
-resumed run says it tracks the best policy from step 2000 on, and that best_policy.bin belongs
-to an evaluation at or after 2000. Before that, a version-2 file with a damaged best-policy
-record (a step that names no evaluation, or a policy whose own header is corrupt) is refused
-without touching the run directory. `ccge export --best` reproduces best_policy.bin from the
-intact checkpoint, refuses the damaged one, and says a version-1 checkpoint has no best.
+Trains Pendulum for 2000 steps; a checkpoint with a damaged best-policy record (a step that
+names no evaluation, or a policy whose own header is corrupt) is refused without touching the
+run directory, and `ccge export --best` reproduces best_policy.bin from the intact checkpoint
+and refuses the damaged one. Then the fixture (tests/data/checkpoint-format-1: a checkpoint of
+the first format, run state version 2, at step 1400) is rewritten as a run-state-version-1 file
+(the best policy record removed, lengths and CRC-32 fixed): `ccge export --best` says it has no
+best, the export of its last policy is the fixture's policy.bin, and a resume to 1800 says it
+tracks the best policy from step 1400 on, with best_policy.bin from an evaluation at or after
+1400.
 A checkpoint whose descriptor names another replay capacity (as one written by a ccge built
 with another kReplayCapacity would) is refused with both capacities named, nothing changed.
 """
@@ -65,7 +68,7 @@ def files(d):
 
 
 def main():
-    ccge, d = sys.argv[1], sys.argv[2]
+    ccge, d, fixture = sys.argv[1], sys.argv[2], sys.argv[3]
     shutil.rmtree(d, ignore_errors=True)
     run([ccge, "train", "--task", "pendulum", "--algo", "sac", "--steps", "2000",
          "--eval-every", "1000", "--eval-episodes", "2", "--checkpoint-every", "1000",
@@ -76,14 +79,14 @@ def main():
     (ro, rn) = blobs(data)[2]
     state = data[ro:ro + rn]
     (version,) = struct.unpack_from("<I", state, 0)
-    if version != 2:
-        fail(f"run state version {version}, expected 2")
-    # Version 2 ends with: tracked-from i64, best step i64, u32 length, the policy bytes.
+    if version != 3:
+        fail(f"run state version {version}, expected 3")
+    # Versions 2 and 3 end with: tracked-from i64, best step i64, u32 length, the policy bytes.
     tail = 8 + 8 + 4 + len(best)
     tracked, step, n = struct.unpack_from("<qqI", state, len(state) - tail)
     if tracked != 0 or n != len(best) or state[len(state) - len(best):] != best:
         fail("the checkpoint's best policy record is not best_policy.bin")
-    print(f"version 2 checkpoint: best policy at step {step}, {n} bytes")
+    print(f"version 3 checkpoint: best policy at step {step}, {n} bytes")
 
     # export --best writes the checkpoint's best policy, not its last. (This run's best is an
     # earlier evaluation than its last, so the two differ and the check can tell them apart.)
@@ -157,34 +160,47 @@ def main():
         fail("export --best of a damaged best policy was not refused cleanly:\n" + out)
     print("damaged best policy: export --best refused")
 
-    # Version 1: no record at all. export --best has nothing to export (and says so); the last
-    # policy still exports.
-    v1 = bytearray(state[:len(state) - tail])
+    # Version 1: no record at all (made from the first format's version-2 fixture). export
+    # --best has nothing to export (and says so); the last policy still exports.
+    v1_dir = d + "-v1"
+    shutil.rmtree(v1_dir, ignore_errors=True)
+    shutil.copytree(fixture, v1_dir)
+    ckpt = os.path.join(v1_dir, "checkpoint.bin")
+    data = open(ckpt, "rb").read()
+    (ro, rn) = blobs(data)[2]
+    state = data[ro:ro + rn]
+    (version,) = struct.unpack_from("<I", state, 0)
+    best = open(os.path.join(v1_dir, "best_policy.bin"), "rb").read()
+    if version != 2 or state[len(state) - len(best):] != best:
+        fail(f"the fixture's run state is version {version} or does not end with its best policy")
+    v1 = bytearray(state[:len(state) - (8 + 8 + 4 + len(best))])
     struct.pack_into("<I", v1, 0, 1)
     open(ckpt, "wb").write(rebuild(data, bytes(v1)))
+    os.remove(os.path.join(v1_dir, "best_policy.bin"))
     x = os.path.join(d, "x")
     out = run([ccge, "export", "--best", "--checkpoint", ckpt, "--out", x], expect_rc=1)
     if "predates best-policy tracking" not in out or os.path.exists(x):
         fail("export --best of a version-1 checkpoint was not refused cleanly:\n" + out)
     run([ccge, "export", "--checkpoint", ckpt, "--out", x])
     if open(os.path.join(x, "policy.bin"), "rb").read() != open(
-            os.path.join(d, "policy.bin"), "rb").read():
+            os.path.join(v1_dir, "policy.bin"), "rb").read():
         fail("export of the version-1 checkpoint's last policy is not policy.bin")
     shutil.rmtree(x)
     print("version 1 checkpoint: export --best refused, export of the last policy ok")
-    out = run([ccge, "train", "--resume", d, "--steps", "3000"])
-    if "predates best-policy tracking" not in out or "from step 2000 on" not in out:
+    out = run([ccge, "train", "--resume", v1_dir, "--steps", "1800"])
+    if "predates best-policy tracking" not in out or "from step 1400 on" not in out:
         fail("the resumed version-1 run did not say where best-policy tracking starts:\n" + out)
-    summary = json.load(open(os.path.join(d, "summary.json")))
+    summary = json.load(open(os.path.join(v1_dir, "summary.json")))
     bp = summary["best_policy"]
-    if bp["tracked_from_step"] != 2000 or bp["step"] is None or bp["step"] < 2000:
+    if bp["tracked_from_step"] != 1400 or bp["step"] is None or bp["step"] < 1400:
         fail(f"best_policy after the version-1 resume: {bp}")
-    steps = [int(line.split(",")[0]) for line in open(os.path.join(d, "eval.csv")).readlines()[1:]]
+    steps = [int(line.split(",")[0])
+             for line in open(os.path.join(v1_dir, "eval.csv")).readlines()[1:]]
     if bp["step"] not in steps:
         fail(f"best policy step {bp['step']} is not an evaluation {steps}")
-    if not os.path.exists(os.path.join(d, "best_policy.bin")):
+    if not os.path.exists(os.path.join(v1_dir, "best_policy.bin")):
         fail("best_policy.bin missing after the resume")
-    print(f"version 1 checkpoint: resumed, best policy at step {bp['step']} (tracked from 2000)")
+    print(f"version 1 checkpoint: resumed, best policy at step {bp['step']} (tracked from 1400)")
     print("checkpoint version 1 resume: PASS")
 
 

@@ -1,6 +1,7 @@
 # ctest: a resumed run ends exactly where an uninterrupted one does.
 #   cmake -DCCGE=<ccge> -DDIR=<dir> -DTASK=<task> -DALGO=<algo> -DSTEPS=<total>
-#         -DSPLIT=<steps of the first half> -DCKPT=<checkpoint every> -P train_resume_equal.cmake
+#         -DSPLIT=<steps of the first half> -DCKPT=<checkpoint every> [-DEXTRA=<flags;...>]
+#         -P train_resume_equal.cmake
 # Run A trains STEPS steps uninterrupted; run B trains SPLIT steps, then resumes to STEPS;
 # run C trains STEPS with a single evaluation (evaluations must not touch the training).
 # policy.bin, policy.hpp, best_policy.bin, best_policy.hpp and episodes.csv must be identical
@@ -13,7 +14,7 @@ foreach(v CCGE DIR TASK ALGO STEPS SPLIT CKPT)
   endif()
 endforeach()
 file(REMOVE_RECURSE ${DIR})
-set(common --task ${TASK} --algo ${ALGO} --eval-episodes 3 --checkpoint-every ${CKPT})
+set(common --task ${TASK} --algo ${ALGO} --eval-episodes 3 --checkpoint-every ${CKPT} ${EXTRA})
 
 function(run name)
   execute_process(COMMAND ${CCGE} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out

@@ -6,71 +6,38 @@
 
 #include "ccge/bytes.hpp"
 #include "ccge/crc32.hpp"
-#include "train_sizes.hpp"
+#include "ccge/fields.hpp"
 
 namespace ccge::host::train {
 
-const char* task_name(TaskId task) noexcept {
-  switch (task) {
-    case TaskId::Waypoints: return "waypoints";
-    case TaskId::Hover: return "hover";
-    case TaskId::Pendulum: return "pendulum";
-  }
-  return "unknown";
-}
-
-bool parse_task(const std::string& name, TaskId& task) noexcept {
-  for (TaskId t : {TaskId::Waypoints, TaskId::Hover, TaskId::Pendulum})
-    if (name == task_name(t)) {
-      task = t;
-      return true;
-    }
-  return false;
-}
-
-const char* algo_name(Algo algo) noexcept { return algo == Algo::Sac ? "sac" : "ccge"; }
-
-const char* oracle_use_name(rl::OracleUse use) noexcept {
-  switch (use) {
-    case rl::OracleUse::Off: return "off";
-    case rl::OracleUse::Both: return "both";
-    case rl::OracleUse::GuidanceOnly: return "guidance";
-    case rl::OracleUse::SupervisionOnly: return "supervision";
-  }
-  return "unknown";
-}
-
-const char* uncertainty_name(rl::Uncertainty u) noexcept {
-  return u == rl::Uncertainty::Implicit ? "implicit" : "explicit";
-}
-
 namespace {
 
-constexpr std::size_t kRowBytes = [] {
-  std::size_t n = 0;
-  EvalRow r;
-  for_each_field(r, [&n](const char*, const auto& v) { n += sizeof(v); });
-  return n;
-}();
+// Versions 1 and 2 stored this many settings fields and row columns, without counts.
+constexpr int kSettingsFieldsV2 = 15;
+constexpr int kRowColumnsV2 = 28;
 
-// Settings and the fixed part of the state, in file order. Bools and enums travel as u8.
-template <typename S, typename R, typename F>
-void for_each_run_field(S& s, R& st, F&& f) {
-  f(s.task);
-  f(s.algo);
-  f(s.hidden);
-  f(s.batch);
-  f(s.seed);
-  f(s.total_steps);
-  f(s.eval_every);
-  f(s.eval_episodes);
-  f(s.checkpoint_every);
-  f(s.replay_in_checkpoint);
-  f(s.training.learning_starts);
-  f(s.training.updates_per_step);
-  f(s.training.random_steps);
-  f(s.training.env_seed);
-  f(s.training.sample_seed);
+constexpr int row_columns() {
+  EvalRow r;
+  int n = 0;
+  for_each_field(r, [&n](const char*, const auto&) { ++n; });
+  return n;
+}
+constexpr int kRowColumns = row_columns();
+static_assert(kRowColumns >= kRowColumnsV2, "eval.csv columns are only appended");
+static_assert(field_count<RunSettings>() >= kSettingsFieldsV2, "settings are only appended");
+
+// Every EvalRow field is 8 bytes (u64 or double), so a row of c columns is 8 c bytes.
+template <typename Row, typename F>
+void for_each_value(Row& row, F&& f) {
+  for_each_field(row, [&](const char*, auto& v) {
+    static_assert(sizeof(v) == 8, "eval rows hold 8-byte values");
+    f(v);
+  });
+}
+
+// Where the run is, in file order.
+template <typename St, typename F>
+void for_each_position(St& st, F&& f) {
   f(st.next_eval_step);
   f(st.next_checkpoint_step);
   f(st.episodes_logged);
@@ -79,56 +46,23 @@ void for_each_run_field(S& s, R& st, F&& f) {
   f(st.sessions);
 }
 
-template <typename V>
-void put_field(ByteWriter& w, const V& v) {
-  if constexpr (std::is_same_v<V, bool>)
-    w.put(static_cast<std::uint8_t>(v ? 1 : 0));
-  else if constexpr (std::is_enum_v<V>)
-    w.put(static_cast<std::uint8_t>(v));
-  else
-    w.put(v);
-}
-
-template <typename V>
-bool get_field(ByteReader& r, V& v) {
-  if constexpr (std::is_same_v<V, bool> || std::is_enum_v<V>) {
-    std::uint8_t b = 0;
-    if (!r.get(b)) return false;
-    if constexpr (std::is_same_v<V, bool>) {
-      if (b > 1) return false;
-      v = b != 0;
-    } else {
-      v = static_cast<V>(b);
-    }
-    return true;
-  } else {
-    return r.get(v);
-  }
-}
-
-std::size_t run_fixed_bytes() {
-  RunSettings s;
-  RunState st;
-  std::size_t n = 0;
-  for_each_run_field(s, st, [&n](const auto& v) {
-    using V = std::remove_cvref_t<decltype(v)>;
-    n += (std::is_same_v<V, bool> || std::is_enum_v<V>) ? 1 : sizeof(V);
-  });
-  return n;
-}
+constexpr std::size_t kPositionBytes = 8 + 8 + 8 + 8 + 8 + 4;
 
 }  // namespace
 
 std::vector<std::uint8_t> encode_run(const RunSettings& settings, const RunState& state) {
-  const std::size_t size = 4 + run_fixed_bytes() + 4 + state.rows.size() * kRowBytes + 8 + 8 + 4 +
+  const std::size_t size = 4 + 4 + fields_bytes<RunSettings>() + kPositionBytes + 4 + 4 +
+                           state.rows.size() * kRowColumns * 8 + 8 + 8 + 4 +
                            state.best_policy.size();
   std::vector<std::uint8_t> out(size);
   ByteWriter w(out.data(), out.size());
   w.put(kRunStateVersion);
-  for_each_run_field(settings, state, [&w](const auto& v) { put_field(w, v); });
+  w.put(static_cast<std::uint32_t>(field_count<RunSettings>()));
+  put_fields(w, settings);
+  for_each_position(state, [&w](const auto& v) { w.put(v); });
   w.put(static_cast<std::uint32_t>(state.rows.size()));
-  for (const EvalRow& row : state.rows)
-    for_each_field(row, [&w](const char*, const auto& v) { w.put(v); });
+  w.put(static_cast<std::uint32_t>(kRowColumns));
+  for (const EvalRow& row : state.rows) for_each_value(row, [&w](const auto& v) { w.put(v); });
   w.put(state.best_tracked_from_step);
   w.put(state.best_step);
   w.put(static_cast<std::uint32_t>(state.best_policy.size()));
@@ -140,30 +74,42 @@ std::string decode_run(const std::uint8_t* data, std::size_t size, RunSettings& 
   ByteReader r(data, size);
   std::uint32_t version = 0;
   if (!r.get(version)) return "run state truncated";
-  if (version != 1 && version != kRunStateVersion)
+  if (version < 1 || version > kRunStateVersion)
     return "run state version " + std::to_string(version) + " (this ccge reads 1 to " +
            std::to_string(kRunStateVersion) + ")";
-  bool ok = true;
-  for_each_run_field(s, st, [&](auto& v) { ok = ok && get_field(r, v); });
-  std::uint32_t rows = 0;
+  std::uint32_t settings_fields = kSettingsFieldsV2;
+  if (version >= 3 && !r.get(settings_fields)) return "run state truncated";
+  if (settings_fields < kSettingsFieldsV2 ||
+      settings_fields > static_cast<std::uint32_t>(field_count<RunSettings>()))
+    return "run state holds " + std::to_string(settings_fields) +
+           " settings (a newer ccge's run?); this ccge knows " +
+           std::to_string(field_count<RunSettings>());
+  s = RunSettings{};
+  st = RunState{};
+  bool ok = get_fields(r, s, static_cast<int>(settings_fields));
+  for_each_position(st, [&](auto& v) { ok = ok && r.get(v); });
+  std::uint32_t rows = 0, columns = kRowColumnsV2;
   if (!ok || !r.get(rows)) return "run state truncated or malformed";
-  if (static_cast<std::uint8_t>(s.task) > 2 || static_cast<std::uint8_t>(s.algo) > 1)
-    return "run state names an unknown task or algorithm";
-  if (!sizes_supported(s.hidden, s.batch))
-    return "run state has an unsupported hidden/batch pair " + std::to_string(s.hidden) + "/" +
-           std::to_string(s.batch);
-  if (s.total_steps < 1 || s.eval_every < 1 || s.eval_episodes < 1 || s.checkpoint_every < 0 ||
-      st.next_eval_step < 1 || st.next_checkpoint_step < 0 || st.sessions < 1)
+  if (version >= 3 && !r.get(columns)) return "run state truncated";
+  if (columns < kRowColumnsV2 || columns > static_cast<std::uint32_t>(kRowColumns))
+    return "run state rows have " + std::to_string(columns) + " columns; this ccge knows " +
+           std::to_string(kRowColumns);
+  if (const char* bad = first_invalid_field(s))
+    return std::string("run state holds an invalid ") + bad;
+  if (st.next_eval_step < 1 || st.next_checkpoint_step < 0 || st.sessions < 1)
     return "run state holds an invalid schedule";
-  if (const char* e = s.training.error()) return std::string("run state: ") + e;
-  const std::size_t row_bytes = static_cast<std::size_t>(rows) * kRowBytes;
+  const std::size_t row_bytes = static_cast<std::size_t>(rows) * columns * 8;
   if (version == 1 ? r.remaining() != row_bytes : r.remaining() < row_bytes + 8 + 8 + 4)
     return "run state length does not match its " + std::to_string(rows) + " evaluation rows";
   st.rows.assign(rows, EvalRow{});
-  for (EvalRow& row : st.rows) for_each_field(row, [&r](const char*, auto& v) { r.get(v); });
+  for (EvalRow& row : st.rows) {
+    std::uint32_t c = 0;
+    for_each_value(row, [&](auto& v) {
+      if (c++ < columns) r.get(v);
+    });
+  }
   for (std::size_t i = 1; i < st.rows.size(); ++i)
     if (st.rows[i].step <= st.rows[i - 1].step) return "run state rows are out of order";
-  st.best_policy.clear();
   if (version == 1) {  // before best-policy tracking: the caller starts it at the resume
     st.best_tracked_from_step = -1;
     st.best_step = -1;
@@ -261,12 +207,6 @@ std::string parse_checkpoint(const std::vector<std::uint8_t>& file, CheckpointVi
   r.get(d.episodes);
   if ((d.algo == Algo::Sac) != (d.oracle_use == rl::OracleUse::Off))
     return "descriptor is inconsistent (algorithm and oracle use)";
-  if (!sizes_supported(static_cast<int>(d.hidden), static_cast<int>(d.batch)))
-    return "hidden/batch " + std::to_string(d.hidden) + "/" + std::to_string(d.batch) +
-           " is not supported by this ccge (supported: " + supported_sizes_text() + ")";
-  if (d.replay_capacity != static_cast<std::uint32_t>(kReplayCapacity))
-    return "replay capacity " + std::to_string(d.replay_capacity) + " differs from this ccge's " +
-           std::to_string(kReplayCapacity);
 
   // Three length-prefixed blobs that exactly fill the file before the CRC.
   std::uint64_t lengths[3] = {};

@@ -108,7 +108,7 @@ int run_demo(const DemoOptions& o) {
   }
   std::vector<std::uint8_t> back;
   auto reloaded = std::make_unique<Net>();
-  if (std::string err_msg = read_file(path, back); !err_msg.empty()) {
+  if (std::string err_msg = read_file(path, back, std::uint64_t{1} << 26); !err_msg.empty()) {
     std::fprintf(stderr, "ccge demo: %s\n", err_msg.c_str());
     return 1;
   }

@@ -37,12 +37,14 @@
 #include "ccge/bytes.hpp"
 #include "ccge/crc32.hpp"
 #include "ccge/eigen.hpp"
+#include "ccge/fields.hpp"
 #include "ccge/nn/mlp.hpp"
 #include "ccge/optim/adam.hpp"
 #include "ccge/optim/vector_ops.hpp"
 #include "ccge/rl/guidance.hpp"
 #include "ccge/rl/policy.hpp"
 #include "ccge/rl/replay.hpp"
+#include "ccge/rl/rollout_policy.hpp"
 #include "ccge/rl/squashed_gaussian.hpp"
 #include "ccge/rng.hpp"
 
@@ -63,9 +65,9 @@ constexpr bool uses_supervision(OracleUse u) noexcept {
   return u == OracleUse::Both || u == OracleUse::SupervisionOnly;
 }
 
-// Run-time hyper-parameters (defaults: the reference code's QuadX values). Checked by error()
-// at start-up: a learner constructed with an invalid configuration refuses to update or act
-// on anything but the oracle, and says why.
+// Run-time hyper-parameters (defaults: the reference code's QuadX values), listed once by
+// for_each_field below. Checked by error() at start-up: a learner constructed with an invalid
+// configuration refuses to update or act on anything but the oracle, and says which field.
 struct LearnerConfig {
   float gamma = 0.99f;
   float tau = 0.02f;           // Polyak rate of the target critics, after every critic step
@@ -85,28 +87,51 @@ struct LearnerConfig {
   float uncertainty_offset_scale = 100.0f;  // b_i = scale * U(0, 1), fixed per critic
   std::uint64_t seed = 1;
 
-  // Null when valid, else what is wrong.
-  constexpr const char* error() const noexcept {
-    if (!(gamma >= 0.0f && gamma < 1.0f)) return "gamma must be in [0, 1)";
-    if (!(tau > 0.0f && tau <= 1.0f)) return "tau must be in (0, 1]";
-    if (!(actor_lr > 0.0f && actor_lr < 1.0f)) return "actor_lr must be in (0, 1)";
-    if (!(critic_lr > 0.0f && critic_lr < 1.0f)) return "critic_lr must be in (0, 1)";
-    if (!(alpha_lr > 0.0f && alpha_lr < 1.0f)) return "alpha_lr must be in (0, 1)";
-    if (!(weight_decay >= 0.0f && weight_decay < 1.0f)) return "weight_decay must be in [0, 1)";
-    if (!(max_grad_norm >= 0.0f && max_grad_norm < 1e30f)) return "max_grad_norm must be >= 0";
-    if (!(initial_log_alpha >= -20.0f && initial_log_alpha <= 10.0f))
-      return "initial_log_alpha must be in [-20, 10]";
-    if (!target_entropy_is_default && !(target_entropy > -1e6f && target_entropy < 1e6f))
-      return "target_entropy must be finite";
-    if (!(lambda >= 0.0f && lambda < 1e6f)) return "lambda must be in [0, 1e6)";
-    if (!(q_epsilon > 0.0f && q_epsilon < 1e6f)) return "q_epsilon must be in (0, 1e6)";
-    if (!(uncertainty_offset_scale >= 0.0f && uncertainty_offset_scale <= 1e4f))
-      return "uncertainty_offset_scale must be in [0, 1e4]";
-    if (static_cast<int>(oracle) > 3) return "unknown oracle use";
-    if (static_cast<int>(uncertainty) > 1) return "unknown uncertainty estimate";
-    return nullptr;
-  }
+  // The name of the first field outside its range (for_each_field gives the ranges), or null.
+  constexpr const char* error() const noexcept { return first_invalid_field(*this); }
 };
+
+inline constexpr const char* kOracleUseNames[] = {"off", "both", "guidance", "supervision"};
+inline constexpr const char* kUncertaintyNames[] = {"explicit", "implicit"};
+
+// The fields of LearnerConfig in checkpoint order. Checkpoints store the values in this order,
+// so a new field goes at the end, with a default that behaves as the learner did without it
+// (a checkpoint written before it existed loads with that default).
+template <typename C, typename F>
+requires std::is_same_v<std::remove_const_t<C>, LearnerConfig>
+constexpr void for_each_field(C& c, F&& f) {
+  using Real = FieldRef<C, float>;
+  f(Number<Real>{"gamma", "discount", c.gamma, 0.0f, 1.0f, false, true});
+  f(Number<Real>{"tau", "Polyak rate of the target critics", c.tau, 0.0f, 1.0f, true, false});
+  f(Number<Real>{"actor_lr", "actor AMSGrad-AdamW learning rate", c.actor_lr, 0.0f, 1.0f, true,
+                 true});
+  f(Number<Real>{"critic_lr", "critic AMSGrad-AdamW learning rate", c.critic_lr, 0.0f, 1.0f, true,
+                 true});
+  f(Number<Real>{"weight_decay", "AdamW decoupled weight decay", c.weight_decay, 0.0f, 1.0f, false,
+                 true});
+  f(Number<Real>{"max_grad_norm", "gradient-norm clip (0: none)", c.max_grad_norm, 0.0f, 1e30f,
+                 false, true});
+  f(Number<Real>{"alpha_lr", "Adam learning rate of log alpha", c.alpha_lr, 0.0f, 1.0f, true,
+                 true});
+  f(Number<Real>{"initial_log_alpha", "initial log alpha", c.initial_log_alpha, -20.0f, 10.0f});
+  f(Number<Real>{"target_entropy", "entropy target of the alpha step (default -dim(A))",
+                 c.target_entropy, -1e6f, 1e6f, true, true});
+  f(Number<Real>{"lambda", "confidence scale: follow the oracle when k >= lambda", c.lambda, 0.0f,
+                 1e6f, false, true});
+  f(Number<Real>{"q_epsilon", "k = improvement / max(|Q|, q_epsilon)", c.q_epsilon, 0.0f, 1e6f,
+                 true, true});
+  f(Number<Real>{"uncertainty_offset_scale",
+                 "explicit uncertainty: per-critic offset b ~ scale U(0, 1)",
+                 c.uncertainty_offset_scale, 0.0f, 1e4f});
+  f(Flag<FieldRef<C, bool>>{"learn_alpha", "automatic entropy tuning", c.learn_alpha});
+  f(Flag<FieldRef<C, bool>>{"target_entropy_is_default", "the entropy target is -dim(A)",
+                            c.target_entropy_is_default});
+  f(Choice<FieldRef<C, OracleUse>>{"oracle_use", "how the oracle takes part", c.oracle,
+                                   kOracleUseNames, 4});
+  f(Choice<FieldRef<C, Uncertainty>>{"uncertainty", "the critic's uncertainty estimate",
+                                     c.uncertainty, kUncertaintyNames, 2});
+  f(Seed<FieldRef<C, std::uint64_t>>{"seed", "seed of the learner's networks and samples", c.seed});
+}
 
 // What the learner has seen and done. Counters only grow (they survive checkpoints); the
 // loss fields describe the most recent applied update.
@@ -133,15 +158,6 @@ struct LearnerStats {
   float supervised_fraction = 0.0f;  // of the last actor batch
 };
 
-template <typename T, int Act>
-struct Decision {
-  std::array<T, Act> action{};         // what to execute
-  std::array<T, Act> policy_action{};  // the policy's own action
-  bool followed_oracle = false;
-  T k = T(0);
-  T improvement = T(0);
-};
-
 template <typename T, int ObsSize, int ActSize, int Hidden, int Batch, int Critics = 2>
 class Learner {
   static_assert(ObsSize >= 1 && ActSize >= 1 && Hidden >= 1, "sizes must be positive");
@@ -157,7 +173,7 @@ class Learner {
   static constexpr int kCritics = Critics;
 
   using Actor = PolicyNet<T, ObsSize, ActSize, Hidden>;
-  using Critic = nn::Mlp<T, ObsSize + ActSize, Hidden, Hidden, 2, nn::ReLU>;
+  using Critic = CriticNet<T, ObsSize, ActSize, Hidden>;
   using ActorOptimizer = optim::Adam<T, Actor::kParams, true>;
   using CriticOptimizer = optim::Adam<T, Critic::kParams, true>;
   using AlphaOptimizer = optim::Adam<T, 1, false>;
@@ -259,14 +275,8 @@ class Learner {
       return d;
     }
     ++stats_.decisions;
-    auto in = act_ws_.input();
-    for (int i = 0; i < ObsSize; ++i) in(i, 0) = observation[i];
-    actor_.forward(act_ws_);
-    const auto out = act_ws_.output();
-    Eigen::Matrix<T, ActSize, 1> eps;
-    for (int i = 0; i < ActSize; ++i) eps(i) = static_cast<T>(rng_.normal());
-    act_head_.forward(out.template topRows<ActSize>(), out.template bottomRows<ActSize>(), eps);
-    for (int i = 0; i < ActSize; ++i) d.policy_action[i] = d.action[i] = act_head_.action(i, 0);
+    sample_action<ActSize>(actor_, act_ws_, act_head_, rng_, observation, d.policy_action.data());
+    d.action = d.policy_action;
 
     if (uses_guidance(config_.oracle) && oracle_action != nullptr &&
         optim::all_finite<ActSize>(oracle_action)) {
@@ -294,25 +304,11 @@ class Learner {
   // The CCGE decision for one state and a pair of actions (no statistics touched).
   GuidanceDecision<T> decide_one(const T* observation, const T* policy_action,
                                  const T* oracle_action) noexcept {
-    // One batch-2 pass per critic: columns (s, a_pi) and (s, a_oracle). Batch 2 runs through
-    // the paired matrix-vector kernel (kernels::matvec2_bias), which loads each weight once.
-    auto in = decision_ws_.input();
-    for (int i = 0; i < ObsSize; ++i) in(i, 0) = in(i, 1) = observation[i];
-    for (int i = 0; i < ActSize; ++i) {
-      in(ObsSize + i, 0) = policy_action[i];
-      in(ObsSize + i, 1) = oracle_action[i];
-    }
-    T q_p[Critics], u_p[Critics], q_o[Critics], u_o[Critics];
-    for (int c = 0; c < Critics; ++c) {
-      critics_[c].forward(decision_ws_);
-      const auto out = decision_ws_.output();
-      q_p[c] = out(0, 0);
-      u_p[c] = softplus(out(1, 0) + offsets_[c]);
-      q_o[c] = out(0, 1);
-      u_o[c] = softplus(out(1, 1) + offsets_[c]);
-    }
-    return guidance_decision<T>(config_.uncertainty, q_o, u_o, q_p, u_p, Critics,
-                                static_cast<T>(config_.lambda), static_cast<T>(config_.q_epsilon));
+    return critic_decision<ObsSize, ActSize>(critics_, offsets_, decision_ws_, observation,
+                                             policy_action, oracle_action, decision_settings());
+  }
+  DecisionSettings<T> decision_settings() const noexcept {
+    return {config_.uncertainty, static_cast<T>(config_.lambda), static_cast<T>(config_.q_epsilon)};
   }
 
   // ---------------------------------------------------------------------------------------
@@ -553,17 +549,31 @@ class Learner {
   // Checkpoints: everything needed to continue exactly (networks, targets, offsets,
   // optimizers, log alpha, the random stream, statistics, the configuration). Layout:
   //   "CCGE-LRN" | version u32 | scalar bytes u32 | obs, act, hidden, batch, critics u32 |
-  //   payload | CRC-32 of everything before it.
+  //   [version 2: configuration fields stored u32] | payload | CRC-32 of everything before it
+  // with the configuration last in the payload: LearnerConfig's fields in for_each_field order
+  // (ccge/fields.hpp). Version 1 stored the first 17 of them without a count; a state that
+  // stores fewer fields than this learner knows loads with the defaults for the rest.
   static_assert(sizeof(LearnerStats) == 11 * 8 + 10 * 4, "LearnerStats must have no padding");
-  static constexpr std::size_t kConfigBytes = 12 * 4 + 4 + 8;
   static constexpr char kMagic[8] = {'C', 'C', 'G', 'E', '-', 'L', 'R', 'N'};
-  static constexpr std::uint32_t kVersion = 1;
-  static constexpr std::size_t kHeaderBytes = 8 + 7 * sizeof(std::uint32_t);
-  static constexpr std::size_t kPayloadBytes =
-      sizeof(T) * (Actor::kParams + 2 * Critics * Critic::kParams + Critics + 1) +
-      ActorOptimizer::kStateBytes + Critics * CriticOptimizer::kStateBytes +
-      AlphaOptimizer::kStateBytes + sizeof(Rng::State) + sizeof(LearnerStats) + kConfigBytes;
+  static constexpr std::uint32_t kVersion = 2;
+  static constexpr int kConfigFields = field_count<LearnerConfig>();
+  static constexpr int kConfigFieldsV1 = 17;
+  static constexpr std::size_t kConfigBytes = fields_bytes<LearnerConfig>();
+  static constexpr std::size_t kHeaderBytes = 8 + 8 * sizeof(std::uint32_t);
+  static constexpr std::size_t kHeaderBytesV1 = 8 + 7 * sizeof(std::uint32_t);
+  static constexpr std::size_t kParameterBytes =
+      sizeof(T) * (Actor::kParams + 2 * Critics * Critic::kParams + Critics + 1);
+  static constexpr std::size_t kStateBodyBytes =
+      kParameterBytes + ActorOptimizer::kStateBytes + Critics * CriticOptimizer::kStateBytes +
+      AlphaOptimizer::kStateBytes + sizeof(Rng::State) + sizeof(LearnerStats);
+  static constexpr std::size_t kPayloadBytes = kStateBodyBytes + kConfigBytes;
   static constexpr std::size_t kStateBytes = kHeaderBytes + kPayloadBytes + sizeof(std::uint32_t);
+  static_assert(kConfigFields >= kConfigFieldsV1, "configuration fields are only appended");
+  // The length of a state of `version` storing `fields` configuration fields.
+  static constexpr std::size_t state_bytes(std::uint32_t version, int fields) noexcept {
+    return (version == 1 ? kHeaderBytesV1 : kHeaderBytes) + kStateBodyBytes +
+           fields_bytes<LearnerConfig>(fields) + sizeof(std::uint32_t);
+  }
 
   enum class LoadError : std::uint8_t {
     Ok = 0,
@@ -596,6 +606,7 @@ class Learner {
     w.put_bytes(kMagic, 8);
     w.put(kVersion);
     for (std::uint32_t v : shape_words()) w.put(v);
+    w.put(static_cast<std::uint32_t>(kConfigFields));
     w.put_bytes(actor_.data(), sizeof(T) * Actor::kParams);
     for (int c = 0; c < Critics; ++c) {
       w.put_bytes(critics_[c].data(), sizeof(T) * Critic::kParams);
@@ -608,15 +619,16 @@ class Learner {
     alpha_opt_.save(w);
     w.put(rng_.state());
     w.put(stats_);
-    put_config(w, config_);
+    put_fields(w, config_);
     const std::uint32_t crc = crc32(out, w.size());
     w.put(crc);
     return w.overflow() ? 0 : w.size();
   }
 
   // Validates everything before writing anything: on error the learner is unchanged.
+  // Reads versions 1 and 2.
   LoadError load(const std::uint8_t* data, std::size_t size) noexcept {
-    if (size != kStateBytes) return LoadError::WrongLength;
+    if (size < kHeaderBytes + sizeof(std::uint32_t)) return LoadError::WrongLength;
     for (int i = 0; i < 8; ++i)
       if (static_cast<char>(data[i]) != kMagic[i]) return LoadError::BadMagic;
     ByteReader r(data, size);
@@ -624,26 +636,34 @@ class Learner {
     std::uint32_t version = 0;
     r.get_bytes(magic, 8);
     r.get(version);
-    if (version != kVersion) return LoadError::UnsupportedVersion;
+    if (version != 1 && version != kVersion) return LoadError::UnsupportedVersion;
     for (std::uint32_t expected : shape_words()) {
       std::uint32_t v = 0;
       r.get(v);
       if (v != expected) return LoadError::ShapeMismatch;
     }
+    std::uint32_t fields = kConfigFieldsV1;
+    if (version >= 2) {
+      r.get(fields);
+      if (fields < static_cast<std::uint32_t>(kConfigFieldsV1) ||
+          fields > static_cast<std::uint32_t>(kConfigFields))
+        return LoadError::ShapeMismatch;  // a newer learner's configuration
+    }
+    if (size != state_bytes(version, static_cast<int>(fields))) return LoadError::WrongLength;
     std::uint32_t stored_crc = 0;
     std::memcpy(&stored_crc, data + size - sizeof(stored_crc), sizeof(stored_crc));
     if (crc32(data, size - sizeof(stored_crc)) != stored_crc) return LoadError::Corrupt;
     // Parameters must be finite, and the configuration valid, before anything is copied.
-    const std::size_t params_bytes =
-        sizeof(T) * (Actor::kParams + 2 * Critics * Critic::kParams + Critics + 1);
-    for (std::size_t off = kHeaderBytes; off < kHeaderBytes + params_bytes; off += sizeof(T)) {
+    const std::size_t params_at = r.offset();
+    for (std::size_t off = params_at; off < params_at + kParameterBytes; off += sizeof(T)) {
       T v;
       std::memcpy(&v, data + off, sizeof(T));
       if (!std::isfinite(v)) return LoadError::NonFinite;
     }
     LearnerConfig stored;
-    ByteReader config_reader(data + size - sizeof(std::uint32_t) - kConfigBytes, kConfigBytes);
-    if (!get_config(config_reader, stored) || stored.error() != nullptr)
+    const std::size_t config_bytes = fields_bytes<LearnerConfig>(static_cast<int>(fields));
+    ByteReader config_reader(data + size - sizeof(std::uint32_t) - config_bytes, config_bytes);
+    if (!get_fields(config_reader, stored, static_cast<int>(fields)) || stored.error() != nullptr)
       return LoadError::InvalidConfig;
 
     r.get_bytes(actor_.data(), sizeof(T) * Actor::kParams);
@@ -667,35 +687,6 @@ class Learner {
   }
 
  private:
-  // The configuration field by field (no padding bytes in the file, no raw bool or enum reads).
-  static void put_config(ByteWriter& w, const LearnerConfig& c) noexcept {
-    for (float f :
-         {c.gamma, c.tau, c.actor_lr, c.critic_lr, c.weight_decay, c.max_grad_norm, c.alpha_lr,
-          c.initial_log_alpha, c.target_entropy, c.lambda, c.q_epsilon, c.uncertainty_offset_scale})
-      w.put(f);
-    for (std::uint8_t b :
-         {static_cast<std::uint8_t>(c.learn_alpha),
-          static_cast<std::uint8_t>(c.target_entropy_is_default),
-          static_cast<std::uint8_t>(c.oracle), static_cast<std::uint8_t>(c.uncertainty)})
-      w.put(b);
-    w.put(c.seed);
-  }
-  static bool get_config(ByteReader& r, LearnerConfig& c) noexcept {
-    float* floats[] = {
-        &c.gamma,          &c.tau,           &c.actor_lr,  &c.critic_lr,
-        &c.weight_decay,   &c.max_grad_norm, &c.alpha_lr,  &c.initial_log_alpha,
-        &c.target_entropy, &c.lambda,        &c.q_epsilon, &c.uncertainty_offset_scale};
-    for (float* f : floats)
-      if (!r.get(*f)) return false;
-    std::uint8_t b[4] = {};
-    if (!r.get_bytes(b, 4) || b[0] > 1 || b[1] > 1 || b[2] > 3 || b[3] > 1) return false;
-    c.learn_alpha = b[0] != 0;
-    c.target_entropy_is_default = b[1] != 0;
-    c.oracle = static_cast<OracleUse>(b[2]);
-    c.uncertainty = static_cast<Uncertainty>(b[3]);
-    return r.get(c.seed);
-  }
-
   static constexpr std::array<std::uint32_t, 6> shape_words() noexcept {
     return {static_cast<std::uint32_t>(sizeof(T)), ObsSize, ActSize, Hidden, Batch, Critics};
   }
@@ -729,9 +720,6 @@ class Learner {
     d.followed_oracle = usable;
   }
 
-  static T softplus(T x) noexcept {
-    return (x > T(0) ? x : T(0)) + std::log1p(std::exp(-std::fabs(x)));
-  }
   template <typename R>
   static Row softplus_row(const R& raw, T offset) noexcept {
     const auto z = (raw.array() + offset).eval();

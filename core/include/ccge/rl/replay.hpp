@@ -1,4 +1,4 @@
-// Ring-buffer replay store with compile-time capacity (issue 4; paper Algorithm 1's D).
+// Ring-buffer replay store with compile-time capacity (paper Algorithm 1's D).
 //
 // Each entry: observation, executed action, oracle action, reward, next observation, and the
 // terminated and truncated flags kept apart (a truncated step still bootstraps). Insertion

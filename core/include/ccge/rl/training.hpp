@@ -18,6 +18,7 @@
 #include <cstdint>
 
 #include "ccge/bytes.hpp"
+#include "ccge/fields.hpp"
 #include "ccge/rl/learner.hpp"
 #include "ccge/rl/replay.hpp"
 #include "ccge/rng.hpp"
@@ -38,14 +39,25 @@ struct TrainingConfig {
   std::uint64_t env_seed = 1;  // episode e starts from reset(mix(env_seed, e))
   std::uint64_t sample_seed = 2;
 
-  constexpr const char* error() const noexcept {
-    if (learning_starts < 1) return "learning_starts must be >= 1";
-    if (updates_per_step < 0 || updates_per_step > 1000)
-      return "updates_per_step must be in [0, 1000]";
-    if (random_steps < 0) return "random_steps must be >= 0";
-    return nullptr;
-  }
+  // The name of the first field outside its range, or null.
+  constexpr const char* error() const noexcept { return first_invalid_field(*this); }
 };
+
+// The fields of TrainingConfig (ccge/fields.hpp), in file order: only ever appended.
+template <typename C, typename F>
+requires std::is_same_v<std::remove_const_t<C>, TrainingConfig>
+constexpr void for_each_field(C& c, F&& f) {
+  using Int = FieldRef<C, int>;
+  using U64 = FieldRef<C, std::uint64_t>;
+  constexpr int kIntMax = 2147483647;
+  f(Number<Int>{"learning_starts", "transitions stored before the first update", c.learning_starts,
+                1, kIntMax});
+  f(Number<Int>{"updates_per_step", "learner updates per environment step", c.updates_per_step, 0,
+                1000});
+  f(Number<Int>{"random_steps", "first steps act uniformly at random", c.random_steps, 0, kIntMax});
+  f(Seed<U64>{"env_seed", "base of the training episodes' seeds", c.env_seed});
+  f(Seed<U64>{"sample_seed", "seed of the replay sampling", c.sample_seed});
+}
 
 struct EpisodeSummary {
   double ret = 0.0;  // undiscounted return

@@ -1,4 +1,4 @@
-// Parameter snapshots from the learner to the control side (issue 5): a triple buffer.
+// Parameter snapshots from the learner to the control side: a triple buffer.
 //
 //   Snapshot<Floats, Check = WordChecksum>
 //

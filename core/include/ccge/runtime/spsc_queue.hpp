@@ -1,4 +1,4 @@
-// A bounded single-producer single-consumer queue for the two-core runtime (issue 5): the
+// A bounded single-producer single-consumer queue for the two-core runtime: the
 // control side pushes transitions, the learner side pops them into its replay store.
 //
 //   SpscQueue<T, Capacity>   T trivially copyable, Capacity a power of two (2 .. 2^31)

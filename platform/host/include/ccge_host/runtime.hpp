@@ -1,4 +1,4 @@
-// Host side of the two-core runtime (issue 5): thread placement, the clock, and the pacer.
+// Host side of the two-core runtime: thread placement, the clock, and the pacer.
 //
 //   pin_current_thread(core)        affinity to one core (pthread_setaffinity_np)
 //   make_current_thread_realtime(p) SCHED_FIFO at priority p where permitted (CAP_SYS_NICE or

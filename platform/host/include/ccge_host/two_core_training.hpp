@@ -1,4 +1,4 @@
-// Training with the control loop and the learner on two cores (issue 5).
+// Training with the control loop and the learner on two cores.
 //
 //   TwoCoreTraining<Loop, QueueCapacity = 1024>   Loop: a ccge::rl::TrainingLoop
 //

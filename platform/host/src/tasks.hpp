@@ -1,4 +1,6 @@
-// The tasks `ccge train` knows: environment type, configuration, oracle, episode length.
+// The tasks `ccge train`, `ccge eval` and `ccge sitl` know: environment type, configuration,
+// oracle, episode length. Compile-time types: only the sized code (sized_run_impl.hpp) and
+// the evaluation of a policy include this.
 #pragma once
 
 #include <array>
@@ -8,12 +10,12 @@
 #include "ccge/rl/training.hpp"
 #include "ccge_sim/pendulum.hpp"
 #include "ccge_sim/quadx_tasks.hpp"
-#include "checkpoint.hpp"
+#include "run_settings.hpp"
 
 // How many of the next targets the Waypoints learner observes: a compile-time size of every
 // network, so a build option rather than a flag. Its one definition (default 1) is the CMake
 // cache variable CCGE_WAYPOINTS_OBSERVED_TARGETS in platform/host/CMakeLists.txt; why 1:
-// docs/results.md, "How many targets the learner observes".
+// docs/results.md.
 #ifndef CCGE_WAYPOINTS_OBSERVED_TARGETS
 #error "CCGE_WAYPOINTS_OBSERVED_TARGETS is set by platform/host/CMakeLists.txt"
 #endif

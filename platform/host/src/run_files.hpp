@@ -1,0 +1,70 @@
+// The files of a run directory: their names, how a new run may take a directory, eval.csv,
+// episodes.csv and summary.json.
+//
+//   DIR/eval.csv        one row per evaluation (EvalRow's columns)
+//   DIR/episodes.csv    one row per training episode
+//   DIR/summary.json    the run's settings, where it is, its evaluations' summary, its files
+//   DIR/checkpoint.bin  checkpoint.hpp
+//   DIR/policy.bin/.hpp, DIR/best_policy.bin/.hpp   the last and the best evaluation's policy
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "ccge/rl/learner.hpp"
+#include "run_settings.hpp"
+#include "sized_run.hpp"
+
+namespace ccge::host::train {
+
+struct RunPaths {
+  explicit RunPaths(const std::string& dir);
+  std::string dir, eval_csv, episodes_csv, summary, checkpoint, policy_bin, policy_hpp,
+      best_policy_bin, best_policy_hpp, plot;
+};
+
+// The largest summary.json this ccge reads (a long run's is tens of KB).
+inline constexpr std::uint64_t kMaxSummaryBytes = 16u << 20;
+
+// Whether a new run may be started in dir. A directory that holds a run (any of its files) is
+// refused unless overwrite is set; then the old run is first moved to DIR.replaced-N (the first
+// free N), never deleted. Creates dir. Returns "" or the reason (with the ways forward);
+// *moved_to names where an old run went.
+std::string claim_for_new_run(const std::string& dir, bool overwrite, std::string* moved_to);
+
+// Header and rows of eval.csv.
+std::string eval_csv(const std::vector<EvalRow>& rows);
+
+// episodes.csv: the header line, and a row.
+inline constexpr const char* kEpisodesHeader =
+    "step,return,length,targets,oracle_steps,terminated\n";
+std::string episode_row(std::uint64_t step, const rl::EpisodeSummary& e);
+
+// Keeps the header and the first `rows` rows of a CSV file (atomically rewritten). A missing
+// file is created with `header`; fewer rows than asked is reported in `warning`. Returns an
+// empty string or the I/O error.
+std::string truncate_csv(const std::string& path, const char* header, std::uint64_t rows,
+                         std::string& warning);
+
+// The settings of a run as summary.json's "config" (and a checkpoint's, for `ccge eval`):
+// every field of RunSettings, LearnerConfig ("learner") and TrainingConfig ("training") by its
+// name, plus what the build fixed (replay capacity, observation size).
+nlohmann::json config_json(const RunSettings& settings, const rl::LearnerConfig& learner,
+                           float target_entropy, std::uint32_t replay_capacity,
+                           int observation_size);
+nlohmann::json row_json(const EvalRow& row);
+
+// summary.json beside a policy file: its task and observation size, or what is wrong with it
+// ("" and found false when there is none). A summary that is not valid JSON, or whose fields
+// have the wrong types, is an error, never ignored.
+struct RecordedRun {
+  bool found = false;
+  std::string task;
+  int observation_size = -1;  // -1: not recorded
+};
+std::string read_recorded_run(const std::string& policy_path, RecordedRun& out);
+
+}  // namespace ccge::host::train

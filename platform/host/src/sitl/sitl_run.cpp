@@ -1,0 +1,622 @@
+// sitl_run: QuadX-Hover on the host's ODE simulator, flown by the learning firmware image under
+// QEMU (software in the loop), with evaluations on `ccge train`'s evaluation episodes.
+//
+//   sitl_run --firmware fw_sitl.elf --steps N [--eval-every K] [--eval-episodes E] [--seed S]
+//            [--mode locked|free] [--out DIR] [--learning-starts L] [--updates-per-step U]
+//            [--target qemu|host]
+//
+// Each training step sends the observation, the reward and the episode flags and flies the
+// action the target returns; every K training steps E deterministic evaluation episodes are
+// flown with the target's deterministic policy (the target acts, the host simulates). At the
+// end the target stops learning, one evaluation episode is flown again recording the target's
+// actions, its policy is fetched and loaded into rl::DeterministicPolicy here, and the host's
+// actions on the same observations must match to 1e-4 relative. Writes DIR/eval.csv,
+// DIR/policy.bin, DIR/stats.txt (the target's last Stats), DIR/timing.txt and DIR/qemu.log.
+//
+// --target host runs the same onboard halves (ccge/rl/onboard.hpp) in this process in
+// lockstep, with the image's sizes: the reference the on-target learner is compared with.
+// Exit status: 0 when the run and its checks passed; 1 on a failed check; 2 on bad arguments
+// or a link failure (the message says what the host waited for).
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "../evaluation.hpp"
+#include "ccge/control/quadx_oracle.hpp"
+#include "ccge/nn/serialize.hpp"
+#include "ccge/rl/onboard.hpp"
+#include "ccge/rl/policy.hpp"
+#include "ccge/rng.hpp"
+#include "ccge_sim/quadx_tasks.hpp"
+#include "sitl_target.hpp"
+
+namespace {
+
+namespace proto = ccge::link::sitl;
+namespace rl = ccge::rl;
+using ccge::host::sitl::SitlError;
+using ccge::host::sitl::SitlOptions;
+using ccge::host::sitl::SitlTarget;
+using ccge::host::sitl::StepReply;
+using Clock = std::chrono::steady_clock;
+
+constexpr int kObs = ccge::sim::QuadXHover::kObservationSize;
+constexpr int kAct = ccge::sim::QuadXHover::kActionSize;
+// The firmware image's sizes (platform/cortex-m/sitl/sitl_image.hpp), for --target host and the
+// default Hello; the image refuses a Hello with others.
+constexpr int kImageHidden = 32, kImageBatch = 32, kImageSlots = 2072;
+
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+struct Options {
+  std::string firmware;
+  std::string target = "qemu";
+  std::string qemu = "qemu-system-arm";
+  std::string machine = "mps2-an500";
+  std::string out = "sitl-run";
+  std::string mode = "locked";
+  long steps = 1000;
+  long eval_every = 500;
+  int eval_episodes = 3;
+  std::uint64_t seed = 1;
+  int learning_starts = 1000;
+  int updates_per_step = 1;
+  int random_steps = 0;
+  int hidden = kImageHidden, batch = kImageBatch;
+  double timeout_s = 60.0;
+  double policy_tolerance = 1e-4;
+  bool skip_if_missing = false;
+  bool inject_bad_frames = false;  // damaged frames at the start: counted, never acted on
+  bool abandon = false;            // go silent at the end: the target must stop with 20
+  double target_timeout_s = 0;     // the target's host-gone timeout (0: as --timeout)
+};
+
+// --- the in-process reference (same interface as SitlTarget) ---------------------------------
+
+class HostReference {
+ public:
+  using Learner = rl::Learner<float, kObs, kAct, kImageHidden, kImageBatch>;
+  using Oracle = ccge::control::QuadXPidOracle;
+  using Control = rl::OnboardControl<kObs, kAct, kImageHidden, 2, Oracle, 16>;
+  using Learning = rl::OnboardLearning<Learner, kImageSlots, 16>;
+
+  const proto::HelloAck& start(const proto::Hello& h) {
+    if (h.head.hidden != kImageHidden || h.head.batch != kImageBatch)
+      throw SitlError("--target host is built for hidden 32, batch 32");
+    if (h.learner.error() != nullptr || h.training.error() != nullptr)
+      throw SitlError("invalid configuration");
+    learning_->reset(h.learner, h.training);
+    std::vector<float> p(Learner::kRolloutParams);
+    learning_->learner().export_rollout_parameters(p.data());
+    control_->reset(h.learner, h.training, h.head.acting_seed, p.data());
+    ack_.observation_size = kObs;
+    ack_.action_size = kAct;
+    ack_.hidden = kImageHidden;
+    ack_.batch = kImageBatch;
+    ack_.critics = 2;
+    ack_.replay_slots = kImageSlots;
+    ack_.learner_bytes = sizeof(Learning);
+    ack_.policy_blob_bytes = ccge::nn::serialized_size<Learner::Actor>();
+    return ack_;
+  }
+  StepReply step(std::uint32_t step, std::uint8_t flags, float reward, const float* obs) {
+    rl::OnboardStep s;
+    s.step = step;
+    s.episode_start = (flags & proto::kEpisodeStart) != 0;
+    s.terminated = (flags & proto::kTerminated) != 0;
+    s.truncated = (flags & proto::kTruncated) != 0;
+    s.evaluate = (flags & proto::kEvaluate) != 0;
+    s.reward = reward;
+    s.observation = obs;
+    const auto out = control_->step(s);
+    if (!finished_) learning_->run_locked();
+    StepReply r;
+    r.head.step = step;
+    r.head.flags = static_cast<std::uint8_t>((out.acted ? 0 : proto::kNoAction) |
+                                             (out.followed_oracle ? proto::kOracleExecuted : 0));
+    std::copy(out.action.begin(), out.action.end(), r.action.begin());
+    return r;
+  }
+  proto::Stats stats() {
+    proto::Stats s;
+    const auto& c = control_->counts();
+    const auto& pc = control_->policy_counts();
+    s.steps = static_cast<std::uint32_t>(c.steps);
+    s.training_steps = static_cast<std::uint32_t>(c.training_steps);
+    s.eval_steps = static_cast<std::uint32_t>(c.eval_steps);
+    s.transitions_sent = static_cast<std::uint32_t>(c.transitions_sent);
+    s.updates = learning_->counts().updates;
+    s.replay_size = static_cast<std::uint32_t>(learning_->replay().size());
+    s.decisions = static_cast<std::uint32_t>(pc.decisions);
+    s.oracle_decisions = static_cast<std::uint32_t>(pc.oracle_decisions);
+    const auto& ls = learning_->learner().stats();
+    s.alpha = ls.alpha;
+    s.mean_q = ls.mean_q;
+    s.mean_uncertainty = ls.mean_uncertainty;
+    s.critic_loss = ls.critic_loss;
+    s.actor_loss = ls.actor_loss;
+    return s;
+  }
+  proto::Finished finish() {
+    finished_ = true;
+    control_->pick_up();
+    return {learning_->counts().transitions, learning_->counts().updates,
+            learning_->counts().version};
+  }
+  std::vector<std::uint8_t> fetch_policy() {
+    std::vector<std::uint8_t> blob(ccge::nn::serialized_size<Learner::Actor>());
+    blob.resize(ccge::nn::save(control_->policy().actor(), blob.data(), blob.size()));
+    return blob;
+  }
+  int bye() { return 0; }
+  const proto::HelloAck& target_info() const { return ack_; }
+
+ private:
+  proto::HelloAck ack_{};
+  Oracle oracle_{1.0f / 40.0f, ccge::control::QuadXOracleGains::hover()};
+  std::unique_ptr<Control::Queue> queue_ = std::make_unique<Control::Queue>();
+  std::unique_ptr<Control::ParamSnapshot> snapshot_ = std::make_unique<Control::ParamSnapshot>();
+  std::unique_ptr<Control> control_ = std::make_unique<Control>(oracle_, *queue_, *snapshot_);
+  std::unique_ptr<Learning> learning_ = std::make_unique<Learning>(*queue_, *snapshot_);
+  bool finished_ = false;
+};
+
+// --- the run -------------------------------------------------------------------------------
+
+// The actions of a deterministic policy of the image's hidden width on recorded observations.
+template <int H>
+bool host_actions(const std::vector<std::uint8_t>& blob,
+                  const std::vector<std::array<float, kObs>>& observations,
+                  std::vector<std::array<float, kAct>>& actions, std::string& error) {
+  auto policy = std::make_unique<rl::DeterministicPolicy<float, kObs, kAct, H>>();
+  const auto e = ccge::nn::load(policy->net(), blob.data(), blob.size());
+  if (e != ccge::nn::LoadError::Ok) {
+    error = std::string("the fetched policy does not load: ") + ccge::nn::describe(e);
+    return false;
+  }
+  actions.clear();
+  for (const auto& o : observations) actions.push_back(policy->act(o.data()));
+  return true;
+}
+
+bool host_actions(int hidden, const std::vector<std::uint8_t>& blob,
+                  const std::vector<std::array<float, kObs>>& observations,
+                  std::vector<std::array<float, kAct>>& actions, std::string& error) {
+  switch (hidden) {
+    case 16: return host_actions<16>(blob, observations, actions, error);
+    case 32: return host_actions<32>(blob, observations, actions, error);
+    case 48: return host_actions<48>(blob, observations, actions, error);
+    case 64: return host_actions<64>(blob, observations, actions, error);
+    default:
+      error = "no host policy of hidden width " + std::to_string(hidden) + " built in";
+      return false;
+  }
+}
+
+struct EvalRow {
+  long step = 0;
+  long episodes = 0;
+  double mean_return = 0, crash_rate = 0, mean_length = 0;
+  std::uint32_t updates = 0;
+  double guidance_ratio = 0;
+  std::uint32_t control_instructions_max = 0;
+  double wall_time_s = 0;
+};
+
+// Garbage and damaged frames ahead of the run, through the real link: the target must count
+// each (kInjectedBadFrames of them), act on none, and take the next good frame.
+constexpr std::uint32_t kInjectedBadFrames = 3;
+int inject_bad_frames(SitlTarget& target) {
+  const proto::Stats before = target.stats();
+  std::vector<std::uint8_t> bytes;
+  ccge::Rng rng(99);
+  for (int i = 0; i < 64; ++i) bytes.push_back(static_cast<std::uint8_t>(rng.below(256)));
+  std::array<float, kObs> obs{};
+  auto damaged_step = [&](std::uint8_t version, std::size_t flip_byte) {
+    std::vector<std::uint8_t> f(proto::kMaxFrame);
+    ccge::link::FrameSender copy(version);
+    copy.restart(target.next_sequence());
+    const proto::StepHead head{0, proto::kEpisodeStart, 0.0f};
+    const std::size_t n = proto::encode_with_floats(copy, proto::MessageType::Step, head,
+                                                    obs.data(), kObs, f.data(), f.size());
+    if (flip_byte < n) f[flip_byte] ^= 0x10;
+    bytes.insert(bytes.end(), f.begin(), f.begin() + static_cast<long>(n));
+  };
+  damaged_step(proto::kVersion, ccge::link::kHeaderBytes + 20);  // payload: CRC refuses it
+  damaged_step(proto::kVersion, 5);                              // sequence: header check
+  damaged_step(proto::kVersion + 1, 1u << 30);                   // another protocol version
+  target.send_raw(bytes.data(), bytes.size());
+  const proto::Stats after = target.stats();
+  int failures = 0;
+  auto check = [&](bool ok, const char* what) {
+    if (!ok) {
+      std::fprintf(stderr, "sitl_run: FAILED (injected frames): %s\n", what);
+      ++failures;
+    }
+  };
+  check(after.bad_frames - before.bad_frames == kInjectedBadFrames, "bad frames not counted");
+  check(after.bad_crc - before.bad_crc == 1, "the damaged payload was not refused by its CRC");
+  check(after.bad_header - before.bad_header == 1, "the damaged header was not refused");
+  check(after.bad_version - before.bad_version == 1, "the other version was not refused");
+  check(after.skipped_bytes > before.skipped_bytes, "the garbage was not skipped");
+  check(after.steps == before.steps, "a damaged Step was acted on");
+  std::printf(
+      "sitl_run: injected 64 bytes of garbage and %u damaged Steps: refused %u (crc %u, "
+      "header %u, version %u), %u bytes skipped, none acted on\n",
+      kInjectedBadFrames, after.bad_frames - before.bad_frames, after.bad_crc - before.bad_crc,
+      after.bad_header - before.bad_header, after.bad_version - before.bad_version,
+      after.skipped_bytes - before.skipped_bytes);
+  return failures;
+}
+
+// One control step as the target reported it (steps.csv).
+struct StepRecord {
+  char kind;  // 't' training, 'e' evaluation
+  std::uint8_t flags;
+  std::uint32_t control_instructions, pickup_instructions;
+};
+
+template <typename Target>
+int run(Target& target, const Options& o, const proto::Hello& hello) {
+  namespace fs = std::filesystem;
+  const auto t_start = Clock::now();
+  const proto::HelloAck& ack = target.start(hello);
+  std::printf(
+      "sitl_run: target %s: observation %u, action %u, hidden %u, batch %u, replay %u slots, "
+      "learner %u of %u bytes, mode %s\n",
+      o.target == "host" ? "host (in process)"
+      : ack.cpu == 7     ? "Cortex-M7 (QEMU mps2-an500)"
+      : ack.cpu == 4     ? "Cortex-M4 (QEMU mps2-an386)"
+                         : "firmware",
+      ack.observation_size, ack.action_size, ack.hidden, ack.batch, ack.replay_slots,
+      ack.learner_bytes, ack.learner_region_bytes, o.mode.c_str());
+  std::fflush(stdout);
+
+  int failures = 0;
+  if constexpr (std::is_same_v<Target, SitlTarget>) {
+    if (o.inject_bad_frames) failures += inject_bad_frames(target);
+  }
+
+  ccge::sim::QuadXHover env, eval_env;
+  double sim_s = 0;
+  std::vector<StepRecord> records;
+  auto record = [&](char kind, const StepReply& r) {
+    records.push_back(
+        {kind, r.head.flags, r.head.control_instructions, r.head.pickup_instructions});
+  };
+  std::vector<EvalRow> rows;
+  std::uint32_t last_decisions = 0, last_oracle = 0;
+
+  auto evaluate = [&](long step, long episodes) {
+    double ret = 0, len = 0;
+    int crashes = 0;
+    for (int i = 0; i < o.eval_episodes; ++i) {
+      bool first = true;
+      const auto t0 = Clock::now();
+      double wait = 0;
+      const auto e = ccge::host::train::run_eval_episode(eval_env, i, [&](const float* obs) {
+        const auto w0 = Clock::now();
+        const StepReply r = target.step(
+            0, static_cast<std::uint8_t>(proto::kEvaluate | (first ? proto::kEpisodeStart : 0)),
+            0.0f, obs);
+        wait += seconds_since(w0);
+        record('e', r);
+        first = false;
+        std::array<float, kAct> a{};
+        std::copy(r.action.begin(), r.action.begin() + kAct, a.begin());
+        return a;
+      });
+      sim_s += seconds_since(t0) - wait;
+      ret += e.episode_return;
+      len += e.length;
+      crashes += e.terminated ? 1 : 0;
+    }
+    const proto::Stats s = target.stats();
+    EvalRow row;
+    row.step = step;
+    row.episodes = episodes;
+    row.mean_return = ret / o.eval_episodes;
+    row.crash_rate = static_cast<double>(crashes) / o.eval_episodes;
+    row.mean_length = len / o.eval_episodes;
+    row.updates = s.updates;
+    const std::uint32_t d = s.decisions - last_decisions;
+    row.guidance_ratio = d > 0 ? static_cast<double>(s.oracle_decisions - last_oracle) / d : 0.0;
+    last_decisions = s.decisions;
+    last_oracle = s.oracle_decisions;
+    row.control_instructions_max = s.control_instructions_max;
+    row.wall_time_s = seconds_since(t_start);
+    rows.push_back(row);
+    std::printf(
+        "step %7ld/%ld  eval return %8.1f  crash %3.0f%%  length %5.1f  updates %7u  "
+        "guided %4.1f%%  ctrl max %6u instr  %6.0f s\n",
+        step, o.steps, row.mean_return, 100.0 * row.crash_rate, row.mean_length, row.updates,
+        100.0 * row.guidance_ratio, row.control_instructions_max, row.wall_time_s);
+    std::fflush(stdout);
+  };
+
+  // Training: the step numbers run on across episodes (the target joins a transition only to
+  // the step right after it).
+  std::uint64_t episode = 0;
+  const std::uint64_t env_seed = hello.training.env_seed;
+  auto t0 = Clock::now();
+  auto obs = env.reset(rl::episode_seed(env_seed, episode));
+  sim_s += seconds_since(t0);
+  std::uint8_t flags = proto::kEpisodeStart;
+  float reward = 0;
+  std::uint32_t step_no = 0;
+  for (long taken = 0; taken < o.steps;) {
+    const StepReply r = target.step(step_no++, flags, reward, obs.data());
+    record('t', r);
+    if (!r.acted()) {
+      ++episode;
+      t0 = Clock::now();
+      obs = env.reset(rl::episode_seed(env_seed, episode));
+      sim_s += seconds_since(t0);
+      flags = proto::kEpisodeStart;
+      reward = 0;
+      continue;
+    }
+    std::array<float, kAct> a{};
+    std::copy(r.action.begin(), r.action.begin() + kAct, a.begin());
+    t0 = Clock::now();
+    const auto res = env.step(a);
+    sim_s += seconds_since(t0);
+    ++taken;
+    obs = res.observation;
+    reward = res.reward;
+    flags = static_cast<std::uint8_t>((res.terminated ? proto::kTerminated : 0) |
+                                      (res.truncated ? proto::kTruncated : 0));
+    if (o.eval_every > 0 && taken % o.eval_every == 0) evaluate(taken, static_cast<long>(episode));
+  }
+
+  // The end: the final policy, flown once more on evaluation episode 0 by the target, and its
+  // actions recomputed here from the fetched blob.
+  const proto::Finished fin = target.finish();
+  std::vector<std::array<float, kObs>> observations;
+  std::vector<std::array<float, kAct>> target_actions;
+  {
+    bool first = true;
+    ccge::host::train::run_eval_episode(eval_env, 0, [&](const float* o_ptr) {
+      std::array<float, kObs> ob{};
+      std::copy(o_ptr, o_ptr + kObs, ob.begin());
+      observations.push_back(ob);
+      const StepReply r = target.step(
+          0, static_cast<std::uint8_t>(proto::kEvaluate | (first ? proto::kEpisodeStart : 0)), 0.0f,
+          o_ptr);
+      first = false;
+      std::array<float, kAct> a{};
+      std::copy(r.action.begin(), r.action.begin() + kAct, a.begin());
+      target_actions.push_back(a);
+      return a;
+    });
+  }
+  const std::vector<std::uint8_t> blob = target.fetch_policy();
+  std::vector<std::array<float, kAct>> mine;
+  std::string error;
+  double worst = 0;
+  if (!host_actions(ack.hidden, blob, observations, mine, error)) {
+    std::fprintf(stderr, "sitl_run: %s\n", error.c_str());
+    ++failures;
+  } else {
+    for (std::size_t k = 0; k < mine.size(); ++k)
+      for (int i = 0; i < kAct; ++i) {
+        const double t = target_actions[k][static_cast<std::size_t>(i)];
+        const double h = mine[k][static_cast<std::size_t>(i)];
+        worst = std::max(worst, std::fabs(t - h) / std::max(std::fabs(t), 1e-3));
+      }
+    std::printf(
+        "sitl_run: final policy (%zu bytes, %u updates) on %zu observations: worst relative "
+        "difference target/host %.3g (tolerance %.0e)\n",
+        blob.size(), fin.updates, observations.size(), worst, o.policy_tolerance);
+    if (!(worst <= o.policy_tolerance)) {
+      std::fprintf(stderr, "sitl_run: FAILED: the host's actions differ from the target's\n");
+      ++failures;
+    }
+  }
+  const proto::Stats s = target.stats();
+  int exit_code = 0;
+  if constexpr (std::is_same_v<Target, SitlTarget>) {
+    if (o.abandon) {
+      // The host goes silent: the target must notice and stop with its host-gone code.
+      const double wait = o.target_timeout_s + 30.0;
+      const int code = target.wait_for_exit(wait);
+      std::printf("sitl_run: host silent; the target stopped with %d (%s)\n", code,
+                  code == 20 ? "host gone, as it should" : "not the host-gone code 20");
+      if (code != 20) ++failures;
+    } else {
+      exit_code = target.bye();
+    }
+  } else {
+    exit_code = target.bye();
+  }
+
+  // Files.
+  std::error_code ec;
+  fs::create_directories(o.out, ec);
+  {
+    std::ofstream f(o.out + "/eval.csv");
+    f << "step,episodes,mean_return,crash_rate,mean_length,updates,guidance_ratio,"
+         "control_instructions_max,wall_time_s\n";
+    for (const EvalRow& r : rows) {
+      char line[256];
+      std::snprintf(line, sizeof line, "%ld,%ld,%.9g,%.9g,%.9g,%u,%.9g,%u,%.3f\n", r.step,
+                    r.episodes, r.mean_return, r.crash_rate, r.mean_length, r.updates,
+                    r.guidance_ratio, r.control_instructions_max, r.wall_time_s);
+      f << line;
+    }
+  }
+  {
+    std::ofstream f(o.out + "/steps.csv");
+    f << "kind,flags,control_instructions,pickup_instructions\n";
+    for (const StepRecord& r : records)
+      f << (r.kind == 't' ? "train" : "eval") << "," << static_cast<unsigned>(r.flags) << ","
+        << r.control_instructions << "," << r.pickup_instructions << "\n";
+  }
+  {
+    std::ofstream f(o.out + "/policy.bin", std::ios::binary);
+    f.write(reinterpret_cast<const char*>(blob.data()), static_cast<std::streamsize>(blob.size()));
+  }
+  {
+    std::ofstream f(o.out + "/stats.txt");
+    proto::Stats copy = s;
+    for_each_field(copy, [&](const char* name, const auto& v) {
+      if constexpr (std::is_floating_point_v<std::remove_cvref_t<decltype(v)>>)
+        f << name << " " << static_cast<double>(v) << "\n";
+      else
+        f << name << " " << static_cast<unsigned long long>(v) << "\n";
+    });
+  }
+  const double wall = seconds_since(t_start);
+  {
+    std::ofstream f(o.out + "/timing.txt");
+    f << "wall_s " << wall << "\nsim_s " << sim_s << "\n";
+    if constexpr (std::is_same_v<Target, SitlTarget>) {
+      const auto& t = target.timing();
+      f << "send_s " << t.send_s << "\naction_wait_s " << t.action_wait_s << "\nlearner_wait_s "
+        << t.learner_wait_s << "\nother_wait_s " << t.other_wait_s << "\nsteps " << t.steps
+        << "\nbytes_sent " << t.bytes_sent << "\nbytes_received " << t.bytes_received << "\n";
+      std::printf(
+          "sitl_run: wall %.1f s: simulation %.1f s, waiting for Actions %.1f s, for "
+          "LearnerDone %.1f s, other replies %.1f s; %llu steps, %llu + %llu bytes\n",
+          wall, sim_s, t.action_wait_s, t.learner_wait_s, t.other_wait_s,
+          static_cast<unsigned long long>(t.steps), static_cast<unsigned long long>(t.bytes_sent),
+          static_cast<unsigned long long>(t.bytes_received));
+    }
+  }
+
+  // Checks of the run's counters.
+  auto check = [&](bool ok, const char* what) {
+    if (!ok) {
+      std::fprintf(stderr, "sitl_run: FAILED: %s\n", what);
+      ++failures;
+    }
+  };
+  if (o.target == "qemu") {
+    check(s.heap_requests == 0, "the target asked its heap for memory");
+    check(exit_code == 0, "the target did not exit with 0");
+    const std::uint32_t injected = o.inject_bad_frames ? kInjectedBadFrames : 0;
+    check(s.bad_frames == injected, "the target refused frames other than the injected ones");
+    check(s.refused_messages == 0, "the target refused messages");
+    check(s.frames_received > 0, "the target counted no frames");
+    check(s.corrupt_pickups == 0, "a parameter publication failed its checksum");
+  }
+  check(s.discontinuities == 0, "training steps did not follow each other");
+  check(s.transitions_stored == s.transitions_sent || o.target == "host",
+        "transitions sent and stored differ");
+  for (float v : {s.critic_loss, s.actor_loss, s.alpha, s.mean_q, s.mean_uncertainty})
+    check(std::isfinite(v), "a learner statistic is not finite");
+  std::printf(
+      "sitl_run: %ld steps, %u updates, %u oracle decisions of %u, replay %u, "
+      "control step %u instr max (%llu mean), pick-up %u max, update %u instr max (%llu mean), "
+      "stack %u of %u bytes, heap requests %u, exit %d -> %s\n",
+      o.steps, s.updates, s.oracle_decisions, s.decisions, s.replay_size,
+      s.control_instructions_max,
+      static_cast<unsigned long long>(s.steps > 0 ? s.control_instructions_total / s.steps : 0),
+      s.pickup_instructions_max, s.update_instructions_max,
+      static_cast<unsigned long long>(
+          s.updates_measured > 0 ? s.update_instructions_total / s.updates_measured : 0),
+      s.stack_bytes_used, s.stack_bytes, s.heap_requests, exit_code, o.out.c_str());
+  if (failures == 0) std::printf("sitl_run: PASS\n");
+  return failures == 0 ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  CLI::App app{"sitl_run: QuadX-Hover against the learning firmware under QEMU"};
+  app.add_option("--firmware", o.firmware, "the SITL image (fw_sitl.elf)");
+  app.add_option("--target", o.target, "qemu (the image) or host (the same halves in process)")
+      ->check(CLI::IsMember({"qemu", "host"}));
+  app.add_option("--qemu", o.qemu, "qemu-system-arm to run");
+  app.add_option("--machine", o.machine, "QEMU machine: mps2-an500 (M7) or mps2-an386 (M4)");
+  app.add_option("--out", o.out, "run directory");
+  app.add_option("--mode", o.mode, "locked or free")->check(CLI::IsMember({"locked", "free"}));
+  app.add_option("--steps", o.steps, "training steps")->check(CLI::PositiveNumber);
+  app.add_option("--eval-every", o.eval_every, "evaluate every K training steps (0: never)");
+  app.add_option("--eval-episodes", o.eval_episodes, "episodes per evaluation")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--seed", o.seed, "seed of the learner, the episodes and the sampling");
+  app.add_option("--learning-starts", o.learning_starts, "transitions before the first update");
+  app.add_option("--updates-per-step", o.updates_per_step, "locked mode: updates per step");
+  app.add_option("--random-steps", o.random_steps, "first steps act uniformly at random");
+  app.add_option("--hidden", o.hidden, "the image's hidden width");
+  app.add_option("--batch", o.batch, "the image's batch");
+  app.add_option("--timeout", o.timeout_s, "seconds to wait for any reply");
+  app.add_flag("--inject-bad-frames", o.inject_bad_frames,
+               "send garbage and damaged frames first: the target must count and ignore them");
+  app.add_flag("--abandon", o.abandon,
+               "go silent at the end instead of Bye: the target must stop with 20 (host gone)");
+  app.add_option("--target-timeout", o.target_timeout_s,
+                 "seconds of host silence after which the target stops (default: --timeout)");
+  app.add_flag("--skip-if-missing", o.skip_if_missing,
+               "exit with 77 (a skipped test) when the firmware image does not exist");
+  CLI11_PARSE(app, argc, argv);
+  if (o.target == "qemu" && o.firmware.empty()) {
+    std::fprintf(stderr, "sitl_run: --firmware is required with --target qemu\n");
+    return 2;
+  }
+  if (o.target == "qemu" && o.skip_if_missing && !std::filesystem::exists(o.firmware)) {
+    std::printf(
+        "sitl_run: SKIPPED: no firmware image at %s (the host build makes it when "
+        "CCGE_SITL_BUILD_FIRMWARE is on, or name one with CCGE_SITL_FIRMWARE)\n",
+        o.firmware.c_str());
+    return 77;
+  }
+
+  proto::Hello hello;
+  hello.head.observation_size = kObs;
+  hello.head.action_size = kAct;
+  hello.head.hidden = static_cast<std::uint16_t>(o.hidden);
+  hello.head.batch = static_cast<std::uint16_t>(o.batch);
+  hello.head.critics = 2;
+  hello.head.replay_capacity = 2000;
+  hello.head.task = static_cast<std::uint8_t>(proto::Task::Hover);
+  hello.head.mode = static_cast<std::uint8_t>(o.mode == "free" ? proto::LearnerMode::Free
+                                                               : proto::LearnerMode::Locked);
+  if (o.target_timeout_s <= 0) o.target_timeout_s = o.timeout_s;
+  hello.head.host_timeout_ms =
+      static_cast<std::uint32_t>(std::max(1.0, o.target_timeout_s) * 1000.0);
+  // Seeds derived from --seed as `ccge train` derives them.
+  hello.head.acting_seed = rl::episode_seed(o.seed, 0xAC);
+  hello.learner.seed = o.seed;
+  hello.training.learning_starts = o.learning_starts;
+  hello.training.updates_per_step = o.updates_per_step;
+  hello.training.random_steps = o.random_steps;
+  hello.training.env_seed = rl::episode_seed(o.seed, 0xE5);
+  hello.training.sample_seed = rl::episode_seed(o.seed, 0x5A);
+  if (const char* e = hello.training.error()) {
+    std::fprintf(stderr, "sitl_run: invalid setting: %s\n", e);
+    return 2;
+  }
+  try {
+    if (o.target == "host") {
+      auto ref = std::make_unique<HostReference>();
+      return run(*ref, o, hello);
+    }
+    SitlOptions so;
+    so.firmware = o.firmware;
+    so.qemu = o.qemu;
+    so.machine = o.machine;
+    so.reply_timeout_s = o.timeout_s;
+    std::filesystem::create_directories(o.out);
+    so.log_path = o.out + "/qemu.log";
+    SitlTarget target(so);
+    return run(target, o, hello);
+  } catch (const SitlError& e) {
+    std::fprintf(stderr, "sitl_run: %s\n", e.what());
+    return 2;
+  }
+}

@@ -23,9 +23,49 @@ include(CcgeWarnings)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
-enable_testing()
+include(GNUInstallDirs)
+option(CCGE_INSTALL "Install the core's headers and the ccge CMake package" ${PROJECT_IS_TOP_LEVEL})
 
 add_subdirectory(core)
+
+# The CMake package (find_package(ccge); docs/firmware.md, "Into your own firmware"):
+# ccge::core with the core's headers, the QEMU mps2 platform's sources and linker script
+# (ccge::fw_platform when cross-compiling for ARM) and the Cortex-M toolchain files.
+if(CCGE_INSTALL)
+  include(CMakePackageConfigHelpers)
+  set(CCGE_INSTALL_CMAKEDIR ${CMAKE_INSTALL_DATADIR}/cmake/ccge)
+  set(CCGE_INSTALL_PLATFORMDIR ${CMAKE_INSTALL_DATADIR}/ccge/mps2)
+  set(CCGE_INSTALL_TOOLCHAINDIR ${CMAKE_INSTALL_DATADIR}/ccge/cmake)
+  install(EXPORT ccgeTargets NAMESPACE ccge:: DESTINATION ${CCGE_INSTALL_CMAKEDIR})
+  configure_package_config_file(cmake/ccgeConfig.cmake.in
+    ${CMAKE_CURRENT_BINARY_DIR}/ccgeConfig.cmake
+    INSTALL_DESTINATION ${CCGE_INSTALL_CMAKEDIR}
+    PATH_VARS CCGE_INSTALL_PLATFORMDIR CCGE_INSTALL_TOOLCHAINDIR)
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ccgeConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ccgeConfig.cmake
+                ${CMAKE_CURRENT_BINARY_DIR}/ccgeConfigVersion.cmake cmake/ccgeFwPlatform.cmake
+          DESTINATION ${CCGE_INSTALL_CMAKEDIR})
+  install(FILES platform/cortex-m/startup.c platform/cortex-m/semihosting.c
+                platform/cortex-m/instr_count.c platform/cortex-m/mps2.ld
+          DESTINATION ${CCGE_INSTALL_PLATFORMDIR})
+  install(DIRECTORY platform/cortex-m/include/ DESTINATION ${CCGE_INSTALL_PLATFORMDIR}/include)
+  install(FILES cmake/toolchain-cortex-m7.cmake cmake/toolchain-cortex-m4.cmake
+                cmake/cortex-m-common.cmake
+          DESTINATION ${CCGE_INSTALL_TOOLCHAINDIR})
+endif()
+
+# Inside another project (add_subdirectory, FetchContent): the core and, for ARM, the mps2
+# platform target; none of our tools, tests or benchmarks.
+if(NOT PROJECT_IS_TOP_LEVEL)
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "^arm")
+    include(ccgeFwPlatform)
+    ccge_define_fw_platform(${CMAKE_CURRENT_SOURCE_DIR}/platform/cortex-m GLOBAL)
+  endif()
+  return()
+endif()
+
+enable_testing()
 
 if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
   add_subdirectory(platform/cortex-m)

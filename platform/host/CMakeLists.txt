@@ -20,23 +20,37 @@ ccge_target_warnings(ccge_host_runtime)
 # The `ccge` tool. Only the sized part of a run (sized_run_impl.hpp: the learner, the loop, the
 # environments and the runtime of one task and (hidden, batch) pair) is a template; each
 # combination built is a translation unit generated from sized_instance.cpp.in, and
-# sized_registry.cpp lists them. CCGE_TRAIN_SIZES says which (hidden, batch) pairs: every task
-# gets each pair, so each pair adds three learner instantiations to the build. The defaults
-# are what `ccge train` uses (waypoints 128/256, hover and pendulum 64/64); other pairs, e.g.
+# sized_registry.cpp lists them. CCGE_TRAIN_SIZES says which: "HIDDEN/BATCH" builds the pair
+# for every task, "TASK:HIDDEN/BATCH" for one. Each is a whole learner to compile (about a
+# minute), so the default is what `ccge train` uses by default (waypoints 128/256, hover and
+# pendulum 64/64) and waypoints 64/64 (the quick tests); others, e.g.
 #   cmake --preset release-native -DCCGE_TRAIN_SIZES="64/64;128/128;128/256;128/512;256/256"
 find_package(nlohmann_json 3.10 REQUIRED)
-set(CCGE_TRAIN_SIZES "64/64;128/256" CACHE STRING
-  "the (hidden/batch) pairs ccge train is built for, e.g. 64/64;128/256")
+set(CCGE_TRAIN_SIZES "64/64;waypoints:128/256" CACHE STRING
+  "the (hidden/batch) pairs ccge train is built for: HIDDEN/BATCH or TASK:HIDDEN/BATCH")
 set(_sized_sources)
 set(_sized_table "")
-foreach(_pair IN LISTS CCGE_TRAIN_SIZES)
-  if(NOT _pair MATCHES "^([0-9]+)/([0-9]+)$")
-    message(FATAL_ERROR "CCGE_TRAIN_SIZES: '${_pair}' is not HIDDEN/BATCH (e.g. 64/64)")
+set(_sized_seen)
+foreach(_entry IN LISTS CCGE_TRAIN_SIZES)
+  if(NOT _entry MATCHES "^((waypoints|hover|pendulum):)?([0-9]+)/([0-9]+)$")
+    message(FATAL_ERROR "CCGE_TRAIN_SIZES: '${_entry}' is not HIDDEN/BATCH or TASK:HIDDEN/BATCH "
+                        "(e.g. 64/64, waypoints:128/256)")
   endif()
-  set(HIDDEN ${CMAKE_MATCH_1})
-  set(BATCH ${CMAKE_MATCH_2})
-  foreach(_task Waypoints Hover Pendulum)
+  set(HIDDEN ${CMAKE_MATCH_3})
+  set(BATCH ${CMAKE_MATCH_4})
+  set(_tasks Waypoints Hover Pendulum)
+  if(CMAKE_MATCH_2)
+    string(SUBSTRING ${CMAKE_MATCH_2} 0 1 _first)
+    string(TOUPPER ${_first} _first)
+    string(SUBSTRING ${CMAKE_MATCH_2} 1 -1 _rest)
+    set(_tasks ${_first}${_rest})
+  endif()
+  foreach(_task IN LISTS _tasks)
     string(TOLOWER ${_task} _name)
+    if("${_name}_${HIDDEN}_${BATCH}" IN_LIST _sized_seen)
+      continue()
+    endif()
+    list(APPEND _sized_seen ${_name}_${HIDDEN}_${BATCH})
     set(TASK_TYPE ${_task}Task)
     set(FUNCTION make_sized_run_${_name}_${HIDDEN}_${BATCH})
     set(POLICY_FUNCTION make_sized_policy_${_name}_${HIDDEN}_${BATCH})
@@ -263,9 +277,15 @@ endif()
 # A few hundred steps with updates and two evaluations over the real UART link: protocol
 # counters, zero heap requests, finite statistics, and the fetched policy's actions against the
 # target's (1e-4 relative); sitl_run exits non-zero on any failed check.
+# The smoke run also sends garbage and three damaged Steps first (counted by kind, none acted
+# on); sitl_host_gone goes silent after 40 steps and requires the target's host-gone exit (20).
 add_test(NAME sitl_smoke
   COMMAND sitl_run --firmware ${_sitl_image} --skip-if-missing --steps 300 --eval-every 150
-          --eval-episodes 2 --learning-starts 100 --seed 1 --timeout 120
+          --eval-episodes 2 --learning-starts 100 --seed 1 --timeout 120 --inject-bad-frames
           --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-smoke)
-set_tests_properties(sitl_smoke PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 LABELS sitl
-  PASS_REGULAR_EXPRESSION "sitl_run: PASS" SKIP_REGULAR_EXPRESSION "sitl_run: SKIPPED")
+add_test(NAME sitl_host_gone
+  COMMAND sitl_run --firmware ${_sitl_image} --skip-if-missing --steps 40 --eval-every 0
+          --learning-starts 100 --abandon --target-timeout 3 --timeout 60
+          --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-host-gone)
+set_tests_properties(sitl_smoke sitl_host_gone PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900
+  LABELS sitl PASS_REGULAR_EXPRESSION "sitl_run: PASS" SKIP_REGULAR_EXPRESSION "sitl_run: SKIPPED")

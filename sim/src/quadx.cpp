@@ -3,7 +3,11 @@
 #include <ode/ode.h>
 
 #include <cmath>
+#include <cstddef>
+#include <cstdio>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 namespace ccge::sim {
 
@@ -101,6 +105,31 @@ const char* validate(const QuadXRandomization& r) {
   return nullptr;
 }
 
+const char* validate(const QuadXShift& s) {
+  // One message per field, formatted once from the field list (names, ranges and units).
+  struct Message {
+    const char* name;
+    std::string text;
+  };
+  static const std::vector<Message> messages = [] {
+    std::vector<Message> m;
+    QuadXShift defaults;
+    for_each_field(defaults, [&m](const auto& field) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf, "shift.%s must be in %c%g, %g%c: %s", field.name,
+                    field.min_open ? '(' : '[', static_cast<double>(field.min),
+                    static_cast<double>(field.max), field.max_open ? ')' : ']', field.help);
+      m.push_back({field.name, buf});
+    });
+    return m;
+  }();
+  const char* bad = first_invalid_field(s);
+  if (bad == nullptr) return nullptr;
+  for (const Message& m : messages)
+    if (m.name == bad) return m.text.c_str();
+  return "shift: a field is out of range";
+}
+
 const char* validate(const QuadXStartState& s, const QuadXParams& p) {
   if (!(finite3(s.position) && finite3(s.euler) && finite3(s.linear_velocity) &&
         finite3(s.angular_velocity)))
@@ -139,7 +168,12 @@ ResetStatus QuadX::reset(const QuadXStartState& start) {
 }
 
 ResetStatus QuadX::reset(const QuadXStartState& nominal, const QuadXRandomization& r, Rng& rng) {
-  if (validate(r) != nullptr) return ResetStatus::kInvalidParameters;
+  return reset(nominal, r, QuadXShift{}, rng);
+}
+
+ResetStatus QuadX::reset(const QuadXStartState& nominal, const QuadXRandomization& r,
+                         const QuadXShift& shift, Rng& rng) {
+  if (validate(r) != nullptr || validate(shift) != nullptr) return ResetStatus::kInvalidParameters;
   if (!(finite3(nominal.position) && finite3(nominal.euler) && finite3(nominal.linear_velocity) &&
         finite3(nominal.angular_velocity)))
     return ResetStatus::kNonFiniteStart;
@@ -161,17 +195,39 @@ ResetStatus QuadX::reset(const QuadXStartState& nominal, const QuadXRandomizatio
       (static_cast<std::uint64_t>(rng.next_u32()) << 32) | rng.next_u32();
   if (s.position[2] < 0.5 * params_.box[2]) return ResetStatus::kStartBelowGround;
 
-  mass_ = params_.mass * mass_scale;
+  // The shift's multipliers are 1 when off: x * 1.0 is x, bit for bit.
+  mass_ = params_.mass * mass_scale * shift.mass_scale;
   kf_ = params_.kf * motor_scale;
   kq_ = params_.kq * motor_scale;
   max_rpm_ = params_.max_rpm();  // the motor's speed range is fixed; kf, kq scale the rotor
   wind_ = {wind_x, wind_y, 0.0};
   noise_rng_.seed(noise_seed);
 
+  shift_ = shift;
+  // Per rotor, so that the force and torque expressions are those without a shift (and the
+  // compiler contracts them into the same FMAs where it does).
+  rotor_kf_.fill(kf_);
+  rotor_kq_.fill(kq_);
+  rotor_kf_[static_cast<std::size_t>(shift.weak_motor)] *= shift.weak_motor_thrust_scale;
+  rotor_kq_[static_cast<std::size_t>(shift.weak_motor)] *= shift.weak_motor_thrust_scale;
+  steady_air_ = {shift.wind_speed * std::cos(shift.wind_direction),
+                 shift.wind_speed * std::sin(shift.wind_direction)};
+  gust_rng_.seed(noise_seed ^ 0x6775737473747265ULL);  // a stream apart from the motor noise
+  gust_ = {0.0, 0.0};
+  gust_decay_ = gust_kick_ = 0.0;
+  if (shift.gust_std > 0.0) {
+    gust_decay_ = std::exp(-kPhysicsDt / shift.gust_time_constant);
+    gust_kick_ =
+        shift.gust_std * std::sqrt(-std::expm1(-2.0 * kPhysicsDt / shift.gust_time_constant));
+    for (double& g : gust_) g = shift.gust_std * static_cast<double>(gust_rng_.normal());
+  }
+  air_ = {steady_air_[0] + gust_[0], steady_air_[1] + gust_[1], 0.0};
+
   dMass m;
-  dMassSetParameters(&m, mass_, 0.0, 0.0, 0.0, params_.inertia[0] * mass_scale,
-                     params_.inertia[1] * mass_scale, params_.inertia[2] * mass_scale, 0.0, 0.0,
-                     0.0);
+  dMassSetParameters(&m, mass_, 0.0, 0.0, 0.0,
+                     params_.inertia[0] * mass_scale * shift.inertia_scale,
+                     params_.inertia[1] * mass_scale * shift.inertia_scale,
+                     params_.inertia[2] * mass_scale * shift.inertia_scale, 0.0, 0.0, 0.0);
   dBodySetMass(body_, &m);
 
   const std::array<double, 4> q = quaternion_from_euler(s.euler);
@@ -235,6 +291,12 @@ void QuadX::physics_step() {
       thr += static_cast<double>(noise_rng_.normal()) * thr * params_.motor_noise;
     throttle_[i] = thr < 0.0 ? 0.0 : (thr > 1.0 ? 1.0 : thr);
   }
+  if (shift_.gust_std > 0.0) {
+    for (int i = 0; i < 2; ++i) {
+      gust_[i] = gust_[i] * gust_decay_ + gust_kick_ * static_cast<double>(gust_rng_.normal());
+      air_[i] = steady_air_[i] + gust_[i];
+    }
+  }
   apply_forces();
   collide();
   dWorldStep(world_, kPhysicsDt);
@@ -249,14 +311,19 @@ void QuadX::apply_forces() {
   for (int i = 0; i < 4; ++i) {
     const double rpm = throttle_[i] * max_rpm_;
     const double rpm2 = rpm * rpm;
-    dBodyAddRelForceAtRelPos(body_, 0.0, 0.0, kf_ * rpm2, kRotorX[i] * params_.arm,
+    dBodyAddRelForceAtRelPos(body_, 0.0, 0.0, rotor_kf_[i] * rpm2, kRotorX[i] * params_.arm,
                              kRotorY[i] * params_.arm, 0.0);
-    yaw_torque += kRotorTorqueSign[i] * kq_ * rpm2;
+    yaw_torque += kRotorTorqueSign[i] * rotor_kq_[i] * rpm2;
   }
   dBodyAddRelTorque(body_, 0.0, 0.0, yaw_torque);
 
-  // Quadratic drag, opposing the motion on each body axis: -c v |v|.
-  const std::array<double, 3>& v = state_.linear_velocity;
+  // Quadratic drag, opposing the motion relative to the air on each body axis: -c v |v|, with
+  // v the body-frame velocity minus the air's (R^T air; the air is still without a shift).
+  std::array<double, 3> v = state_.linear_velocity;
+  if (shift_.has_air()) {
+    const std::array<double, 9>& R = state_.rotation;
+    for (int i = 0; i < 3; ++i) v[i] -= R[i] * air_[0] + R[3 + i] * air_[1] + R[6 + i] * air_[2];
+  }
   dBodyAddRelForce(body_, -params_.linear_drag * v[0] * std::fabs(v[0]),
                    -params_.linear_drag * v[1] * std::fabs(v[1]),
                    -params_.linear_drag * v[2] * std::fabs(v[2]));

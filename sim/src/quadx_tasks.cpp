@@ -18,9 +18,13 @@ double norm3(const std::array<double, 3>& v) {
   return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
+// The shift's own streams, seeded from the episode's seed apart from the episode's stream.
+constexpr std::uint64_t kSpreadStream = 0x7370726561640001ULL;
+constexpr std::uint64_t kSensorNoiseStream = 0x6e6f697365000002ULL;
+
 const char* validate_common(int agent_hz, double max_duration, double flight_dome,
                             const QuadXStartState& start, const QuadXRandomization& r,
-                            const QuadXParams& vehicle) {
+                            const QuadXShift& shift, const QuadXParams& vehicle) {
   if (!(agent_hz > 0 && agent_hz <= kControlHz && kControlHz % agent_hz == 0))
     return "agent_hz must divide the 120 Hz control rate (e.g. 30, 40, 60, 120)";
   if (!finite_positive(max_duration) || agent_hz * max_duration < 1.0)
@@ -28,11 +32,18 @@ const char* validate_common(int agent_hz, double max_duration, double flight_dom
   if (!finite_positive(flight_dome)) return "flight_dome must be finite and > 0";
   if (const char* e = validate(vehicle)) return e;
   if (const char* e = validate(r)) return e;
+  if (const char* e = validate(shift)) return e;
   if (const char* e = validate(start, vehicle)) return e;
   if (start.position[2] - r.position < 0.5 * vehicle.box[2])
     return "start z minus randomization.position must keep the vehicle above the ground";
+  if (start.position[2] - r.position - shift.spread_position < 0.5 * vehicle.box[2])
+    return "shift.spread_position: start z minus randomization.position and the spread must "
+           "keep the vehicle above the ground";
   if (norm3(start.position) + std::sqrt(3.0) * r.position >= flight_dome)
     return "the start position (with randomisation) must lie inside the flight dome";
+  if (norm3(start.position) + std::sqrt(3.0) * (r.position + shift.spread_position) >= flight_dome)
+    return "shift.spread_position: the start position (with randomisation and spread) must lie "
+           "inside the flight dome";
   return nullptr;
 }
 
@@ -43,7 +54,7 @@ const char* validate(const QuadXWaypointsConfig& c) {
     return "num_targets must be in [1, 16]";
   if (!finite_positive(c.reach_distance)) return "reach_distance must be finite and > 0";
   if (const char* e = validate_common(c.agent_hz, c.max_duration, c.flight_dome, c.start,
-                                      c.randomization, c.vehicle))
+                                      c.randomization, c.shift, c.vehicle))
     return e;
   if (!(0.9 * c.flight_dome > 1.0))
     return "flight_dome must exceed 1/0.9 m (targets are sampled at 1 to 0.9 dome)";
@@ -52,7 +63,7 @@ const char* validate(const QuadXWaypointsConfig& c) {
 
 const char* validate(const QuadXHoverConfig& c) {
   if (const char* e = validate_common(c.agent_hz, c.max_duration, c.flight_dome, c.start,
-                                      c.randomization, c.vehicle))
+                                      c.randomization, c.shift, c.vehicle))
     return e;
   for (double v : c.hover_point)
     if (!std::isfinite(v)) return "hover_point must be finite";
@@ -77,10 +88,24 @@ QuadXTaskBase::QuadXTaskBase(const QuadXParams& vehicle, int agent_hz, double ma
       substeps_(kControlHz / agent_hz),
       max_steps_(static_cast<int>(std::lround(agent_hz * max_duration))) {}
 
-void QuadXTaskBase::reset_vehicle(const QuadXStartState& start, const QuadXRandomization& r,
-                                  Rng& rng) {
+void QuadXTaskBase::reset_vehicle(const QuadXStartState& nominal, const QuadXRandomization& r,
+                                  const QuadXShift& shift, std::uint64_t seed, Rng& rng) {
+  QuadXStartState start = nominal;
+  if (shift.has_spread()) {
+    // Twelve draws in a fixed order, whatever the widths.
+    Rng spread(seed ^ kSpreadStream);
+    auto jitter = [&spread](double half_width) {
+      return half_width * static_cast<double>(spread.uniform(-1.0f, 1.0f));
+    };
+    for (double& p : start.position) p += jitter(shift.spread_position);
+    for (double& e : start.euler) e += jitter(shift.spread_euler);
+    for (double& v : start.linear_velocity) v += jitter(shift.spread_linear_velocity);
+    for (double& w : start.angular_velocity) w += jitter(shift.spread_angular_velocity);
+  }
+  shift_ = shift;
+  sensor_noise_rng_.seed(seed ^ kSensorNoiseStream);
   start_ = start;
-  const ResetStatus status = vehicle_.reset(start, r, rng);
+  const ResetStatus status = vehicle_.reset(start, r, shift, rng);
   // Validated with the configuration; a failure here is a programming error.
   if (status != ResetStatus::kOk) throw std::logic_error(to_string(status));
   previous_action_.fill(0.0f);
@@ -88,6 +113,19 @@ void QuadXTaskBase::reset_vehicle(const QuadXStartState& start, const QuadXRando
   episode_over_ = false;
   last_info_ = StepInfo{};
   last_terminated_ = last_truncated_ = false;
+}
+
+void QuadXTaskBase::add_sensor_noise(float* obs, int targets) {
+  if (!shift_.has_sensor_noise()) return;
+  auto add = [this](float* v, int n, double sd) {
+    for (int i = 0; i < n; ++i)
+      v[i] += static_cast<float>(sd * static_cast<double>(sensor_noise_rng_.normal()));
+  };
+  add(obs + o::kAngularVelocity, 3, shift_.noise_angular_velocity);
+  add(obs + o::kEuler, 3, shift_.noise_euler);
+  add(obs + o::kLinearVelocity, 3, shift_.noise_linear_velocity);
+  add(obs + o::kPosition, 3, shift_.noise_position);
+  add(obs + o::kTargets, 3 * targets, shift_.noise_position);
 }
 
 bool QuadXTaskBase::repeat_final_step(StepInfo& info, float& reward, bool& terminated,
@@ -166,7 +204,7 @@ WaypointsEngine::WaypointsEngine(const QuadXWaypointsConfig& config)
 
 void WaypointsEngine::reset(std::uint64_t seed, float* obs, int observed_targets) {
   Rng rng(seed);
-  reset_vehicle(config_.start, config_.randomization, rng);
+  reset_vehicle(config_.start, config_.randomization, config_.shift, seed, rng);
   // PyFlyt's WaypointHandler: theta, phi ~ U[0, 2 pi), d ~ U[1, 0.9 dome),
   // target = (d sin phi cos theta, d sin phi sin theta, max(|d cos phi|, 0.1)).
   num_targets_ = config_.num_targets;
@@ -182,6 +220,12 @@ void WaypointsEngine::reset(std::uint64_t seed, float* obs, int observed_targets
   reached_ = 0;
   distance_ = distance_to_active();
   write_observation(obs, observed_targets);
+  add_sensor_noise(obs, remaining_observed(observed_targets));
+}
+
+int WaypointsEngine::remaining_observed(int observed_targets) const {
+  const int remaining = num_targets_ - reached_;
+  return remaining < observed_targets ? (remaining > 0 ? remaining : 0) : observed_targets;
 }
 
 void WaypointsEngine::set_targets_for_testing(const std::array<double, 3>* targets, int count) {
@@ -217,6 +261,7 @@ void WaypointsEngine::step(const control::QuadXAction& action, float* obs, int o
   const control::QuadXSetpoint setpoint = begin_step(action, info);
   if (repeat_final_step(info, reward, terminated, truncated)) {  // past the end: nothing moves
     write_observation(obs, observed_targets);
+    add_sensor_noise(obs, remaining_observed(observed_targets));
     return;
   }
   terminated = truncated = false;
@@ -254,6 +299,7 @@ void WaypointsEngine::step(const control::QuadXAction& action, float* obs, int o
   reward = static_cast<float>(r);
   end_step(info, terminated, truncated);
   write_observation(obs, observed_targets);
+  add_sensor_noise(obs, remaining_observed(observed_targets));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -264,8 +310,9 @@ HoverEngine::HoverEngine(const QuadXHoverConfig& config)
 
 void HoverEngine::reset(std::uint64_t seed, float* obs) {
   Rng rng(seed);
-  reset_vehicle(config_.start, config_.randomization, rng);
+  reset_vehicle(config_.start, config_.randomization, config_.shift, seed, rng);
   write_observation(obs);
+  add_sensor_noise(obs, 1);
 }
 
 void HoverEngine::write_observation(float* obs) const {
@@ -279,6 +326,7 @@ void HoverEngine::step(const control::QuadXAction& action, float* obs, float& re
   const control::QuadXSetpoint setpoint = begin_step(action, info);
   if (repeat_final_step(info, reward, terminated, truncated)) {
     write_observation(obs);
+    add_sensor_noise(obs, 1);
     return;
   }
   terminated = truncated = false;
@@ -305,6 +353,7 @@ void HoverEngine::step(const control::QuadXAction& action, float* obs, float& re
   reward = static_cast<float>(r);
   end_step(info, terminated, truncated);
   write_observation(obs);
+  add_sensor_noise(obs, 1);
 }
 
 }  // namespace detail

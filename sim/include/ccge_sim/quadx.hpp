@@ -8,15 +8,19 @@
 //
 // One QuadX object owns its ODE world, space, ground plane, body, box geom and contact joint
 // group, created once. reset() and the step functions allocate nothing. Randomness (start
-// state, mass, motor constants, wind, motor noise) comes from a ccge::Rng passed to reset(),
-// so a run is reproducible from its seed. ODE's per-thread data is allocated by the constructor
-// for the calling thread: build and step a QuadX on the same thread (one vehicle per thread).
+// state, mass, motor constants, wind, motor noise, gusts) comes from a ccge::Rng passed to
+// reset(), so a run is reproducible from its seed. A QuadXShift (wind, gusts, mass and inertia
+// scale, a weak motor) changes the vehicle for evaluation under conditions it never trained on.
+// ODE's per-thread data is allocated by the constructor for the calling thread: build and step a
+// QuadX on the same thread (one vehicle per thread).
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <type_traits>
 
 #include "ccge/control/quadx_rate_controller.hpp"
+#include "ccge/fields.hpp"
 #include "ccge/rng.hpp"
 
 // ODE's opaque handle types (ode/common.h), declared here so that users need not include ODE.
@@ -73,6 +77,93 @@ struct QuadXRandomization {
   double wind_force = 0.0;        // N, constant horizontal force, each of x, y ~ U(-w, w)
 };
 
+// Conditions the policy never trained on, for evaluating it under distribution shift. Every
+// field is a physical quantity with its unit; the defaults switch each shift off, and with all
+// of them off a run is bit for bit the run without this struct (no draw is taken from the
+// episode's stream; the shifts' own random streams are derived from it, see below).
+//
+// QuadX applies the vehicle's part (wind, gusts, mass, inertia, weak motor); the tasks apply
+// sensor noise and the initial-state spread (quadx_tasks.hpp). for_each_field below lists the
+// fields with their units and ranges, once.
+struct QuadXShift {
+  // Steady wind: the air moves horizontally at wind_speed towards wind_direction (rad from
+  // world +x towards +y). The vehicle's drag acts on its velocity relative to the air,
+  // -c (v - w) |v - w| per body axis, so a vehicle at rest is pushed along the wind and, left
+  // to itself, drifts towards the wind's speed.
+  double wind_speed = 0.0;      // m/s, >= 0
+  double wind_direction = 0.0;  // rad
+  // Gusts: a first-order Gauss-Markov (Ornstein-Uhlenbeck) velocity added to the wind on each
+  // horizontal world axis, independently: g <- g e^(-dt/tau) + std sqrt(1 - e^(-2 dt/tau)) n,
+  // n ~ N(0, 1), every physics step; g starts at a stationary draw N(0, std^2). Stationary
+  // standard deviation gust_std per axis, correlation time gust_time_constant.
+  double gust_std = 0.0;            // m/s, >= 0 (0: no gusts)
+  double gust_time_constant = 1.0;  // s, >= the physics step (1/240 s)
+  // Mass and inertia multipliers (on top of QuadXRandomization::mass_fraction).
+  double mass_scale = 1.0;     // in [0.2, 5]
+  double inertia_scale = 1.0;  // in [0.2, 5]
+  // One weak motor: that rotor's thrust and reaction torque are scaled (a damaged propeller
+  // at the same speed).
+  int weak_motor = 0;                    // 0..3 (kRotorX/Y order)
+  double weak_motor_thrust_scale = 1.0;  // in (0, 1]; 1: no weak motor
+  // Sensor noise on what the task returns (not on the state, the reward or the termination):
+  // Gaussian, zero mean, these standard deviations, independent per component and step.
+  double noise_angular_velocity = 0.0;  // rad/s, the body rates
+  double noise_euler = 0.0;             // rad, roll, pitch, yaw
+  double noise_linear_velocity = 0.0;   // m/s, the body-frame velocity
+  double noise_position = 0.0;          // m, the position and every target delta
+  // A wider initial-state spread: uniform half-widths added to the task's randomisation.
+  double spread_position = 0.0;          // m, each axis
+  double spread_euler = 0.0;             // rad, roll, pitch and yaw
+  double spread_linear_velocity = 0.0;   // m/s, each axis
+  double spread_angular_velocity = 0.0;  // rad/s, each axis
+
+  bool has_air() const { return wind_speed > 0.0 || gust_std > 0.0; }
+  bool has_sensor_noise() const {
+    return noise_angular_velocity > 0.0 || noise_euler > 0.0 || noise_linear_velocity > 0.0 ||
+           noise_position > 0.0;
+  }
+  bool has_spread() const {
+    return spread_position > 0.0 || spread_euler > 0.0 || spread_linear_velocity > 0.0 ||
+           spread_angular_velocity > 0.0;
+  }
+};
+
+// The fields of QuadXShift (ccge/fields.hpp), with their units and valid ranges: validate()
+// and the command line follow from this list.
+template <typename S, typename F>
+requires std::is_same_v<std::remove_const_t<S>, QuadXShift>
+constexpr void for_each_field(S& s, F&& f) {
+  using Real = FieldRef<S, double>;
+  f(Number<Real>{"wind_speed", "steady wind speed, m/s", s.wind_speed, 0.0, 50.0});
+  f(Number<Real>{"wind_direction", "direction the wind blows towards, rad from world +x to +y",
+                 s.wind_direction, -6.2832, 6.2832});
+  f(Number<Real>{"gust_std", "gusts' stationary std per horizontal axis, m/s", s.gust_std, 0.0,
+                 50.0});
+  f(Number<Real>{"gust_time_constant", "gusts' correlation time, s", s.gust_time_constant,
+                 1.0 / 240.0, 1000.0});
+  f(Number<Real>{"mass_scale", "mass multiplier", s.mass_scale, 0.2, 5.0});
+  f(Number<Real>{"inertia_scale", "inertia multiplier", s.inertia_scale, 0.2, 5.0});
+  f(Number<FieldRef<S, int>>{"weak_motor", "the weak motor's index (m0..m3)", s.weak_motor, 0, 3});
+  f(Number<Real>{"weak_motor_thrust_scale", "the weak motor's thrust multiplier (1: none)",
+                 s.weak_motor_thrust_scale, 0.0, 1.0, true, false});
+  f(Number<Real>{"noise_angular_velocity", "sensor noise std on the body rates, rad/s",
+                 s.noise_angular_velocity, 0.0, 100.0});
+  f(Number<Real>{"noise_euler", "sensor noise std on roll, pitch, yaw, rad", s.noise_euler, 0.0,
+                 10.0});
+  f(Number<Real>{"noise_linear_velocity", "sensor noise std on the body velocity, m/s",
+                 s.noise_linear_velocity, 0.0, 100.0});
+  f(Number<Real>{"noise_position", "sensor noise std on position and target deltas, m",
+                 s.noise_position, 0.0, 100.0});
+  f(Number<Real>{"spread_position", "extra start position half-width per axis, m",
+                 s.spread_position, 0.0, 100.0});
+  f(Number<Real>{"spread_euler", "extra start attitude half-width, rad", s.spread_euler, 0.0,
+                 3.1416});
+  f(Number<Real>{"spread_linear_velocity", "extra start velocity half-width per axis, m/s",
+                 s.spread_linear_velocity, 0.0, 100.0});
+  f(Number<Real>{"spread_angular_velocity", "extra start body-rate half-width per axis, rad/s",
+                 s.spread_angular_velocity, 0.0, 100.0});
+}
+
 // The vehicle state as the tasks observe it (PyFlyt's state vector order).
 struct QuadXState {
   std::array<double, 3> angular_velocity{};  // body frame
@@ -95,6 +186,8 @@ const char* to_string(ResetStatus status);
 // Return nullptr when usable, otherwise a message naming the bad field.
 const char* validate(const QuadXParams& params);
 const char* validate(const QuadXRandomization& randomization);
+// "shift.<field> must be in [lo, hi]: <what, unit>" for the first field outside its range.
+const char* validate(const QuadXShift& shift);
 const char* validate(const QuadXStartState& start,
                      const QuadXParams& params);  // finite, above ground
 
@@ -114,6 +207,11 @@ class QuadX {
   // controller reset. On error nothing changes and the status says why.
   ResetStatus reset(const QuadXStartState& start, const QuadXRandomization& randomization,
                     Rng& rng);
+  // The same with the vehicle's part of a distribution shift (validated: kInvalidParameters).
+  // The gust stream is seeded from the motor-noise seed the reset draws anyway, so the
+  // episode's stream sees the same draws with or without a shift.
+  ResetStatus reset(const QuadXStartState& start, const QuadXRandomization& randomization,
+                    const QuadXShift& shift, Rng& rng);
   ResetStatus reset(const QuadXStartState& start);  // no randomisation, no noise draws
 
   // One controller step (120 Hz): rate controller on the set-point, then 2 physics steps.
@@ -136,7 +234,10 @@ class QuadX {
   bool diverged() const { return diverged_; }              // non-finite state seen since reset
   double time() const { return time_; }                    // simulated seconds since reset
   double mass() const { return mass_; }                    // this episode's mass (randomised)
-  std::array<double, 3> wind() const { return wind_; }
+  std::array<double, 3> wind() const { return wind_; }     // the randomisation's wind force (N)
+  // The air's world-frame velocity now (steady wind plus gust, m/s; zero without a shift).
+  std::array<double, 3> air_velocity() const { return air_; }
+  const QuadXShift& shift() const { return shift_; }
   const QuadXParams& params() const { return params_; }
 
   // World-frame linear velocity and body angular velocity (tests).
@@ -163,6 +264,15 @@ class QuadX {
 
   control::QuadXRateController controller_;
   Rng noise_rng_;  // motor noise stream, reseeded from the reset's rng
+  Rng gust_rng_;   // gust stream, seeded from the same draw
+  QuadXShift shift_{};
+  std::array<double, 2> steady_air_{};  // the shift's steady wind, world x and y (m/s)
+  std::array<double, 2> gust_{};        // the gust's current velocity, world x and y (m/s)
+  std::array<double, 3> air_{};         // steady_air_ + gust_, z = 0
+  double gust_decay_ = 0.0;             // e^(-dt / tau)
+  double gust_kick_ = 0.0;              // std sqrt(1 - e^(-2 dt / tau))
+  std::array<double, 4> rotor_kf_{};    // kf_ per rotor (the weak motor's scaled)
+  std::array<double, 4> rotor_kq_{};    // kq_ per rotor (the weak motor's scaled)
   QuadXState state_{};
   std::array<double, 4> throttle_{};
   std::array<double, 4> pwm_{};

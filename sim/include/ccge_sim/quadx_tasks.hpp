@@ -12,6 +12,13 @@
 // put back at the start so nothing non-finite reaches the learner or the next episode.
 // Configurations are validated: validate(config) returns nullptr or a message, and the task
 // constructors throw std::invalid_argument with that message.
+// Both configurations carry a QuadXShift (quadx.hpp), off by default: the vehicle applies its
+// wind, gusts, mass, inertia and weak motor; the task adds the initial-state spread to the
+// start before the vehicle's reset and the sensor noise to every observation it returns
+// (reset() and step(); observation() stays noise-free: the true state). The spread and noise
+// streams are seeded from the episode's seed apart from its own stream (Rng(seed ^ a
+// constant per stream)), so the targets and every other draw stay those of the unshifted
+// episode, and a shifted episode is a function of its seed as well.
 #pragma once
 
 #include <array>
@@ -34,6 +41,7 @@ struct QuadXWaypointsConfig {
   QuadXStartState start{};  // (0, 0, 1) at rest
   QuadXRandomization randomization{};
   QuadXParams vehicle{};
+  QuadXShift shift{};  // off by default
 };
 
 struct QuadXHoverConfig {
@@ -44,6 +52,7 @@ struct QuadXHoverConfig {
   QuadXStartState start{};
   QuadXRandomization randomization{};
   QuadXParams vehicle{};
+  QuadXShift shift{};  // off by default
 };
 
 inline constexpr int kQuadXMaxTargets = 16;
@@ -65,8 +74,13 @@ class QuadXTaskBase {
 
  protected:
   QuadXTaskBase(const QuadXParams& vehicle, int agent_hz, double max_duration);
-  // Resets the vehicle (throws nothing: the start was validated with the config).
-  void reset_vehicle(const QuadXStartState& start, const QuadXRandomization& r, Rng& rng);
+  // Resets the vehicle (throws nothing: the start was validated with the config): the start
+  // plus the shift's spread, the randomisation from rng, the shift's vehicle part; seeds the
+  // sensor noise stream.
+  void reset_vehicle(const QuadXStartState& start, const QuadXRandomization& r,
+                     const QuadXShift& shift, std::uint64_t seed, Rng& rng);
+  // The shift's sensor noise on a returned observation with `targets` target deltas.
+  void add_sensor_noise(float* obs, int targets);
   // Sanitises the action into set-point and previous action, counting bad components.
   control::QuadXSetpoint begin_step(const control::QuadXAction& action, StepInfo& info);
   // obs[0..20): the attitude part of quadx_observation.hpp.
@@ -85,6 +99,8 @@ class QuadXTaskBase {
 
   QuadX vehicle_;
   QuadXStartState start_{};
+  QuadXShift shift_{};
+  Rng sensor_noise_rng_;
   control::QuadXAction previous_action_{};
   int substeps_;
   int max_steps_;
@@ -111,6 +127,8 @@ class WaypointsEngine : public QuadXTaskBase {
 
  private:
   double distance_to_active() const;
+  // How many of the observed target slots hold a target (the rest are zero padding).
+  int remaining_observed(int observed_targets) const;
 
   QuadXWaypointsConfig config_;
   std::array<std::array<double, 3>, kQuadXMaxTargets> targets_{};

@@ -5,10 +5,10 @@
 # the oracle (ccge eval; final_eval.json in each run directory), each best policy (the best
 # evaluation's) on 100 episodes that did not choose it (best_eval.json), and the plot.
 #   scripts/results_waypoints.sh [OUT_DIR] [STEPS] [SEEDS]
-# Defaults: results/waypoints, 500000 steps, 5 seeds (about 15 x 2-4 minutes on 2 cores at the
-# default 64x64 networks and batch 64).
+# Defaults: results/waypoints, 500000 steps, 5 seeds. With `ccge train`'s Waypoints defaults
+# (128-128 networks, batch 256) a run takes about 10 minutes on one core.
 # Environment: RUNS, the configurations to run (default "ccge-explicit ccge-implicit sac");
-# TRAIN_FLAGS, more `ccge train` flags for every run, e.g. "--hidden 128 --batch 128"; PARALLEL,
+# TRAIN_FLAGS, more `ccge train` flags for every run, e.g. "--lambda 0.1 --batch 128"; PARALLEL,
 # the runs at a time (default 2, one per core); FIRST_SEED, the first seed (default 1: seeds
 # FIRST_SEED to FIRST_SEED + SEEDS - 1, so a sweep can be extended with more seeds).
 set -euo pipefail

@@ -3,6 +3,7 @@
 
   summarize_results.py RUN_DIR [RUN_DIR...] [--metric mean_targets] [--steps 100000,200000]
                        [--baseline sac | --baseline SWEEP/GROUP] [--guidance-window A,B]
+                       [--compare GROUP_A:GROUP_B ...]
   summarize_results.py RUN_DIR [RUN_DIR...] --headline [--steps 250000,500000]
                        [--reference ccge-explicit] [--published published.json]
                        [--curves iqm.png] [--profile profile.png] [--oracle-level X]
@@ -16,7 +17,7 @@ the mean after cutting int(n/4) seeds from each end, stats.iqm), min and max.
 Then per group: the peak of the mean curve, its mean over the last 100k steps, and at how many
 evaluation steps the mean is above the baseline group's of the same sweep (ties counted apart).
 --baseline <sweep>/<group> compares the groups of every sweep with that one group (a new sweep
-against an earlier SAC).
+against another sweep's SAC).
 Where a run directory holds final_eval.json (`ccge eval --json` of its final policy, as
 scripts/results_waypoints.sh writes it), a last table gives per group the final policy's
 figure over that file's episodes, per seed and in the mean, beside the oracle's on the same
@@ -25,6 +26,11 @@ across seeds, and the seeds whose policy is above the oracle by more than two st
 of the episode-by-episode difference. best_eval.json (`ccge eval --json` of best_policy.bin,
 the policy of the run's best evaluation, on episodes that did not choose it) gets the same
 table.
+--compare A:B (repeatable) adds a table of what a change did: group A's mean over the last 100k
+steps minus group B's, per seed and then the mean over seeds with its standard error. Paired by
+seed over the seeds both groups have (a seed fixes the evaluation episodes, the targets and,
+for the same network sizes, the initial weights, so the pair differs by the change alone) when
+they share two or more; otherwise the two groups' means, with Welch's standard error.
 With --guidance-window A,B (default 10000,50000), a last part gives per group the share of
 rollout steps that executed the oracle's action between steps A and B (from eval.csv's
 cumulative decisions and oracle_decisions), per seed, and its Spearman rank correlation with
@@ -100,6 +106,9 @@ def parse_args(argv=None):
     ap.add_argument("--baseline", default="sac",
                     help="group the others are compared with at every evaluation: a name "
                     "(default sac) for each sweep's own, or SWEEP/GROUP for one group of one sweep")
+    ap.add_argument("--compare", action="append", default=[], metavar="A:B",
+                    help="group A's mean over the last 100k steps minus group B's, paired by "
+                    "seed where they share seeds (repeatable)")
     ap.add_argument("--headline", action="store_true",
                     help="the IQM table with bootstrap intervals and probabilities of improvement")
     ap.add_argument("--reference", help="headline: the group whose P(reference > other) is given")
@@ -120,6 +129,14 @@ def parse_args(argv=None):
         for flag in ("reference", "published", "curves", "profile"):
             if getattr(args, flag) is not None:
                 ap.error(f"--{flag} belongs to the --headline report")
+    elif args.compare:
+        ap.error("--compare belongs to the default report, not to --headline")
+    args.compare_pairs = []
+    for text in args.compare:
+        pair = text.split(":")
+        if len(pair) != 2 or not all(pair):
+            ap.error(f"--compare wants two groups A:B, got '{text}'")
+        args.compare_pairs.append(tuple(pair))
     return ap, args
 
 
@@ -225,6 +242,14 @@ def default_report(ap, args):
             line += (f"; above {args.baseline} at {above} of {len(shared)} evaluations"
                      f" ({ties} equal)")
         print(line)
+
+    for a, b in args.compare_pairs:
+        for g in (a, b):
+            if g not in groups:
+                ap.error(f"--compare {a}:{b}: no group {g} among the runs "
+                         f"({', '.join(sorted(groups))})")
+    if args.compare_pairs:
+        compare_table(groups, args.compare_pairs)
 
     for file, label in policy_files.items():
         if flown[file]:
@@ -605,6 +630,61 @@ def margin_over_seeds(runs, names):
     sd = (sum((d - mean) ** 2 for d in diffs) / (len(diffs) - 1)) ** 0.5
     se = sd / len(diffs) ** 0.5
     return f"{mean:+.2f} +- {se:.2f}" + (f" ({mean / se:.1f} SE)" if se > 0 else "")
+
+
+def seed_of(name):
+    """The trailing seed number of a run's name (ccge-explicit-3 -> 3), or None."""
+    match = re.search(r"-(\d+)$", name)
+    return int(match.group(1)) if match else None
+
+
+def seed_text(seeds):
+    """[1, 2, 3, 7] -> "1-3, 7"."""
+    parts, start = [], None
+    for i, s in enumerate(seeds):
+        if start is None:
+            start = s
+        if i + 1 == len(seeds) or seeds[i + 1] != s + 1:
+            parts.append(str(start) if start == s else f"{start}-{s}")
+            start = None
+    return ", ".join(parts)
+
+
+def mean_sd(values):
+    mean = sum(values) / len(values)
+    var = sum((v - mean) ** 2 for v in values) / (len(values) - 1) if len(values) > 1 else 0.0
+    return mean, var ** 0.5
+
+
+def compare_row(runs_a, runs_b):
+    """(how, seeds, level A, level B, difference, its standard error) of two groups' means over
+    their last 100k steps: paired over the seeds they share when there are two or more, else
+    Welch (None for the error with fewer than two runs on a side)."""
+    a = {seed_of(n): mean_of_last_100k(r) for n, r in runs_a.items()}
+    b = {seed_of(n): mean_of_last_100k(r) for n, r in runs_b.items()}
+    shared = sorted(s for s in set(a) & set(b) if s is not None)
+    if len(shared) >= 2:
+        diffs = [a[s] - b[s] for s in shared]
+        mean, sd = mean_sd(diffs)
+        return (f"paired, {len(shared)} seeds ({seed_text(shared)})",
+                sum(a[s] for s in shared) / len(shared), sum(b[s] for s in shared) / len(shared),
+                mean, sd / len(shared) ** 0.5)
+    (ma, sa), (mb, sb) = mean_sd(list(a.values())), mean_sd(list(b.values()))
+    se = ((sa ** 2 / len(a) + sb ** 2 / len(b)) ** 0.5
+          if len(a) > 1 and len(b) > 1 else None)
+    return f"unpaired (Welch), {len(a)} and {len(b)} seeds", ma, mb, ma - mb, se
+
+
+def compare_table(groups, pairs):
+    """--compare: per pair A:B, A's mean over the last 100k steps minus B's."""
+    print()
+    print("| A minus B | seeds | A, mean over the last 100k | B "
+          "| A minus B, mean +- SE over seeds |")
+    print("|---|---|---|---|---|")
+    for a, b in pairs:
+        how, level_a, level_b, diff, se = compare_row(groups[a], groups[b])
+        error = ("-" if se is None else f"{se:.2f}" + (f" ({diff / se:.1f} SE)" if se > 0 else ""))
+        print(f"| {a} minus {b} | {how} | {level_a:.2f} | {level_b:.2f} | {diff:+.2f} +- {error} |")
 
 
 def episode_range(summary):

@@ -118,6 +118,29 @@ def headline_checks(tmp):
     assert f"Not included:\n- {h}/ccge-8: no eval.csv" in default, default
 
 
+def compare_checks(tmp):
+    """--compare on hand-made runs: paired by seed where the groups share seeds, Welch where
+    they do not, and bad pairs refused."""
+    d = os.path.join(tmp, "sweep-d")
+    # Means over the last 100k (150k and 200k): x 3 and 1, y 1 and 0, z (seeds 3, 4) 2 and 4.
+    for name, targets in [("x-1", [0, 0, 2, 4]), ("x-2", [0, 0, 1, 1]), ("y-1", [0, 0, 1, 1]),
+                          ("y-2", [0, 0, 0, 0]), ("z-3", [0, 0, 2, 2]), ("z-4", [0, 0, 4, 4])]:
+        write_run(d, name, targets)
+    runs = sorted(os.path.join(d, n) for n in os.listdir(d))
+    out = run(*runs, extra=("--compare", "x:y", "--compare", "z:y"))
+    # x - y per seed: 2 and 1, mean 1.5, sd 0.707, SE 0.5. z against y shares no seed: means 3
+    # and 0.5, Welch SE sqrt(2 / 2 + 0.5 / 2) = 1.118.
+    for line in ["| x minus y | paired, 2 seeds (1-2) | 2.00 | 0.50 | +1.50 +- 0.50 (3.0 SE) |",
+                 "| z minus y | unpaired (Welch), 2 and 2 seeds | 3.00 | 0.50 | +2.50 +- 1.12 "
+                 "(2.2 SE) |"]:
+        assert line in out, f"missing {line!r} in:\n{out}"
+    for bad, message in [("x:w", "--compare x:w: no group w among the runs (x, y, z)"),
+                         ("x", "--compare wants two groups A:B, got 'x'")]:
+        refused = subprocess.run([sys.executable, SCRIPT, *runs, "--compare", bad],
+                                 capture_output=True, text=True)
+        assert refused.returncode == 2 and message in refused.stderr, (bad, refused.stderr)
+
+
 def run(*dirs, extra=()):
     return subprocess.run([sys.executable, SCRIPT, *dirs, "--steps", "100000,200000", *extra],
                           check=True, capture_output=True, text=True).stdout
@@ -210,6 +233,7 @@ def main():
                                       "--guidance-window", bad], capture_output=True, text=True)
             assert refused.returncode == 2 and f"--guidance-window wants two step counts A,B " \
                 f"with 0 <= A < B, got '{bad}'" in refused.stderr, refused.stderr
+        compare_checks(tmp)
         headline_checks(tmp)
     print("summarize_results: ok")
 

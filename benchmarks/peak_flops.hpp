@@ -1,8 +1,8 @@
 // Calibration kernel: the single-core fp32 peak of this machine, measured in the same run as
 // the benchmarks it is compared with (the machines are shared and differ from run to run).
 //
-// Twelve independent accumulation chains (acc += a * b) keep both FMA pipes full. (An earlier
-// acc = acc * a + b form with a register barrier per iteration measured only ~75 GFLOP/s with
+// Twelve independent accumulation chains (acc += a * b) keep both FMA pipes full. (An
+// acc = acc * a + b form with a register barrier per iteration measures only ~75 GFLOP/s with
 // AVX-512 on this machine class, against ~200 for this form: a calibration must never
 // under-state the peak.) Each ISA
 // variant is compiled with its own target attribute and run only if the CPU has it, so the

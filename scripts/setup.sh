@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs, idempotently, the Debian packages ccge needs (Debian 12, as root or via sudo).
-#   bash scripts/setup.sh           what building and running `ccge` (and its plots) needs
+#   bash scripts/setup.sh           what building and running `ccge` (and its plots) needs (the
+#                                   test and benchmark libraries too: CMake configures them)
 #   bash scripts/setup.sh --tests   that, and what every test needs: the Cortex-M toolchain and
 #                                   QEMU, clang with libFuzzer, Slurm and munge, stress-ng
 # Packages already present are not fetched again; apt-get update runs only when something
@@ -9,11 +10,12 @@ set -euo pipefail
 
 run_packages=(
   build-essential cmake ninja-build pkg-config git
-  libeigen3-dev libode-dev libcli11-dev nlohmann-json3-dev
-  python3 python3-matplotlib python3-numpy python3-scipy
+  libeigen3-dev libode-dev libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev
+  libbenchmark-dev
+  python3 python3-matplotlib
 )
 test_packages=(
-  clang-format libgtest-dev libgmock-dev libbenchmark-dev
+  clang-format python3-numpy python3-scipy
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib binutils-arm-none-eabi
   qemu-system-arm
   clang libclang-rt-14-dev

@@ -75,8 +75,8 @@ QuadXWaypointsConfig randomized_waypoints() {
   return c;
 }
 
-// Recorded with the simulator as it was before QuadXShift existed (the same episodes must
-// come out of it, bit for bit, when every shift is off), with GCC 12 on x86-64: GCC contracts
+// Fingerprints of the simulator without any shift (the same episodes must come out of it, bit
+// for bit, when every shift is off), with GCC 12 on x86-64: GCC contracts
 // a * b + c into FMAs where the target has them (-march=native), which changes the bits, so
 // those builds have their own values.
 #if defined(__FMA__)

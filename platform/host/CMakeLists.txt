@@ -54,11 +54,12 @@ foreach(_entry IN LISTS CCGE_TRAIN_SIZES)
     set(TASK_TYPE ${_task}Task)
     set(FUNCTION make_sized_run_${_name}_${HIDDEN}_${BATCH})
     set(POLICY_FUNCTION make_sized_policy_${_name}_${HIDDEN}_${BATCH})
+    set(GUARD_FUNCTION make_sized_guard_${_name}_${HIDDEN}_${BATCH})
     set(_file ${CMAKE_CURRENT_BINARY_DIR}/sized/${_name}_${HIDDEN}_${BATCH}.cpp)
     configure_file(src/sized_instance.cpp.in ${_file} @ONLY)
     list(APPEND _sized_sources ${_file})
     string(APPEND _sized_table
-      "CCGE_SIZED(${_task}, ${HIDDEN}, ${BATCH}, ${FUNCTION}, ${POLICY_FUNCTION})\n")
+      "CCGE_SIZED(${_task}, ${HIDDEN}, ${BATCH}, ${FUNCTION}, ${POLICY_FUNCTION}, ${GUARD_FUNCTION})\n")
   endforeach()
 endforeach()
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/sized/sized_table.inc.new "${_sized_table}")
@@ -212,6 +213,34 @@ if(CCGE_SYSTEM_PYTHON)
   set_tests_properties(ccge_train_resume_checkpoint_format_1 PROPERTIES
     PASS_REGULAR_EXPRESSION "checkpoint format 1: .*PASS")
   # Which runs the plot draws as one curve, on hand-made runs.
+  # The guard end to end on the Waypoints run: guard files, export, eval --guard, shifts.
+  add_test(NAME ccge_guard_eval
+    COMMAND ${CCGE_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/guard_eval.py
+            $<TARGET_FILE:ccge> ${_train_dir}/waypoints ${_train_dir}/guard-eval)
+  set_tests_properties(ccge_guard_eval PROPERTIES FIXTURES_REQUIRED ccge_train_runs
+    PASS_REGULAR_EXPRESSION "guard end to end: PASS")
+  # Bad input and faults: every numeric flag's bad values, a run directory that holds a run,
+  # stale temporaries, special files, damaged summaries, SIGTERM; kill -9 at random moments
+  # and resume; a full disk (a tmpfs the test mounts, skipped where it may not).
+  add_test(NAME ccge_bad_input
+    COMMAND ${CCGE_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/bad_input.py
+            $<TARGET_FILE:ccge> ${_train_dir}/bad-input)
+  set_tests_properties(ccge_bad_input PROPERTIES PASS_REGULAR_EXPRESSION "bad input: PASS")
+  add_test(NAME ccge_kill_resume
+    COMMAND ${CCGE_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/kill_resume.py
+            $<TARGET_FILE:ccge> ${_train_dir}/kill-resume)
+  set_tests_properties(ccge_kill_resume PROPERTIES PASS_REGULAR_EXPRESSION "PASS" TIMEOUT 900)
+  add_test(NAME ccge_disk_full
+    COMMAND ${CCGE_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/disk_full.py
+            $<TARGET_FILE:ccge> ${_train_dir}/disk-full)
+  set_tests_properties(ccge_disk_full PROPERTIES SKIP_RETURN_CODE 77)
+  # What the README's main job writes is ignored by git and every check.
+  add_test(NAME readme_main_job_ignored
+    COMMAND ${CCGE_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/main_job_ignored.py
+            $<TARGET_FILE:ccge> ${PROJECT_SOURCE_DIR} ${_train_dir}/main-job)
+  set_tests_properties(readme_main_job_ignored PROPERTIES SKIP_RETURN_CODE 77)
+  set_property(TEST ccge_guard_eval ccge_bad_input ccge_kill_resume ccge_disk_full
+    readme_main_job_ignored APPEND PROPERTY FIXTURES_REQUIRED ccge_train_clean)
   set_property(TEST ccge_eval_matches_training ccge_eval_best_matches_training ccge_plot_learning
     ccge_train_resume_checkpoint_v1 ccge_train_resume_checkpoint_format_1
     APPEND PROPERTY FIXTURES_REQUIRED ccge_train_clean)

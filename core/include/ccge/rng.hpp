@@ -118,6 +118,13 @@ class Rng {
 
   const State& state() const noexcept { return state_; }
   void set_state(const State& s) noexcept { state_ = s; }
+  // Whether seed() and draws reach a state: xoshiro's words not all zero (from there every
+  // draw is 0, and normal() and below() never return), the spare flag 0 or 1, the spare
+  // finite. Loaders refuse the others.
+  static bool reachable(const State& s) noexcept {
+    return (s.s[0] | s.s[1] | s.s[2] | s.s[3]) != 0 && s.has_spare <= 1 &&
+           std::isfinite(s.spare_normal);
+  }
 
   std::uint32_t next_u32() noexcept {
     return xoshiro_step(state_.s[0], state_.s[1], state_.s[2], state_.s[3]);
@@ -168,7 +175,7 @@ class Rng {
   // batch: candidate pairs are drawn kFillLanes at a time and their acceptance and scale
   // computed in one vector, the same exactly rounded operations as normal() lane by lane,
   // so the divisions, square roots and logarithms of 16 candidates overlap instead of forming
-  // one chain (docs/benchmarks.md, "Noise draws"). Elsewhere it is n calls of normal().
+  // one chain (docs/benchmarks.md). Elsewhere it is n calls of normal().
   void fill_normal(float* out, int n) noexcept {
 #if defined(__AVX512F__)
     int filled = 0;

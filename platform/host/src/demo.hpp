@@ -1,5 +1,5 @@
-// `ccge demo`: trains a small network with the core (until the learner exists, the README's
-// main job).
+// `ccge demo`: trains a small network with the core and reloads it (a smoke job of the
+// networks, the optimizer and serialisation).
 #pragma once
 
 #include <cstdint>

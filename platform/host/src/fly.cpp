@@ -95,10 +95,22 @@ int run_fly(const FlyOptions& o) {
   std::fputs("episode,index,x,y,z\n", targets);
   int rc;
   if (o.task == "waypoints") {
-    sim::QuadXWaypoints<2> task;
+    sim::QuadXWaypointsConfig config;
+    config.shift = o.shift;
+    if (const char* e = sim::validate(config)) {
+      std::fprintf(stderr, "ccge fly: %s\n", e);
+      return 2;
+    }
+    sim::QuadXWaypoints<2> task(config);
     rc = fly(task, 1.0f / 30.0f, {}, o, traj, targets);
   } else {
-    sim::QuadXHover task;
+    sim::QuadXHoverConfig config;
+    config.shift = o.shift;
+    if (const char* e = sim::validate(config)) {
+      std::fprintf(stderr, "ccge fly: %s\n", e);
+      return 2;
+    }
+    sim::QuadXHover task(config);
     rc = fly(task, 1.0f / 40.0f, control::QuadXOracleGains::hover(), o, traj, targets);
   }
   const bool write_error = std::ferror(traj) || std::ferror(targets);

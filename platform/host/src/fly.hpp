@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <string>
 
+#include "ccge_sim/quadx.hpp"
+
 namespace ccge::host {
 
 struct FlyOptions {
@@ -11,6 +13,7 @@ struct FlyOptions {
   std::uint64_t seed = 1;
   int episodes = 1;
   std::string out = "ccge-fly";  // directory: trajectory.csv, targets.csv
+  sim::QuadXShift shift{};       // distribution shifts (docs/sim.md), all off by default
 };
 
 int run_fly(const FlyOptions& options);

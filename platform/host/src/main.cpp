@@ -1,8 +1,12 @@
 // The `ccge` command-line tool.
 #include <CLI/CLI.hpp>
 
+#include <cstdio>
+#include <string>
+
 #include "demo.hpp"
 #include "evaluate.hpp"
+#include "field_options.hpp"
 #include "fly.hpp"
 #include "train.hpp"
 
@@ -26,6 +30,8 @@ int main(int argc, char** argv) {
   fly_cmd->add_option("--seed", fly.seed, "seed of the first episode");
   fly_cmd->add_option("--episodes", fly.episodes, "episodes to fly")->check(CLI::Range(1, 100000));
   fly_cmd->add_option("--out", fly.out, "output directory (trajectory.csv, targets.csv)");
+  ccge::host::FieldOptions fly_shift(*fly_cmd);  // the simulator's shifts, one flag each
+  fly_shift.add(fly.shift);
 
   CLI::App* train_cmd = ccge::host::add_train_command(app);
   CLI::App* export_cmd = ccge::host::add_export_command(app);
@@ -33,7 +39,13 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   if (demo_cmd->parsed()) return ccge::host::run_demo(demo);
-  if (fly_cmd->parsed()) return ccge::host::run_fly(fly);
+  if (fly_cmd->parsed()) {
+    if (std::string e = fly_shift.apply(); !e.empty()) {
+      std::fprintf(stderr, "ccge fly: %s\n", e.c_str());
+      return 2;
+    }
+    return ccge::host::run_fly(fly);
+  }
   if (train_cmd->parsed()) return ccge::host::run_train(*train_cmd);
   if (export_cmd->parsed()) return ccge::host::run_export(*export_cmd);
   if (eval_cmd->parsed()) return ccge::host::run_eval(*eval_cmd);

@@ -1,7 +1,9 @@
 #include "run_files.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <type_traits>
 
 #include "ccge/fields.hpp"
@@ -22,6 +24,8 @@ RunPaths::RunPaths(const std::string& d)
       policy_hpp(d + "/policy.hpp"),
       best_policy_bin(d + "/best_policy.bin"),
       best_policy_hpp(d + "/best_policy.hpp"),
+      guard_bin(d + "/guard.bin"),
+      guard_hpp(d + "/guard.hpp"),
       plot(d + "/learning.png") {}
 
 std::string claim_for_new_run(const std::string& dir, bool overwrite, std::string* moved_to) {
@@ -117,6 +121,16 @@ std::string truncate_csv(const std::string& path, const char* header, std::uint6
 
 namespace {
 
+// The double nearest the shortest decimal that reads back as v (0.03f as 0.03, not as
+// 0.029999999329447746): %.9g round-trips every float.
+template <typename F>
+double shortest(F v) {
+  if constexpr (std::is_same_v<F, float>)
+    return std::strtod(format("%.9g", static_cast<double>(v)).c_str(), nullptr);
+  else
+    return static_cast<double>(v);
+}
+
 // A field's value as JSON: numbers as numbers (non-finite as null), choices by name.
 template <typename S>
 nlohmann::json fields_json(const S& s, std::initializer_list<const char*> skip = {}) {
@@ -129,7 +143,7 @@ nlohmann::json fields_json(const S& s, std::initializer_list<const char*> skip =
       j[field.name] = field.value_name();
     } else if constexpr (std::is_floating_point_v<V>) {
       if (std::isfinite(field.value))
-        j[field.name] = static_cast<double>(field.value);
+        j[field.name] = shortest(field.value);
       else
         j[field.name] = nullptr;
     } else {
@@ -150,7 +164,7 @@ nlohmann::json config_json(const RunSettings& s, const rl::LearnerConfig& learne
     config.erase(nested);
   config["training"] = fields_json(s.training);
   nlohmann::json l = fields_json(learner);
-  l["target_entropy"] = static_cast<double>(target_entropy);  // the value in use
+  l["target_entropy"] = shortest(target_entropy);  // the value in use
   config["learner"] = l;
   // The learner's choices and lambda at the top level too: what a reader compares runs by.
   config["uncertainty"] = l["uncertainty"];
@@ -183,8 +197,14 @@ std::string read_recorded_run(const std::string& policy_path, RecordedRun& out) 
   if (!fs::exists(fs::symlink_status(summary, ec))) return {};
   std::vector<std::uint8_t> bytes;
   if (std::string e = read_file(summary.string(), bytes, kMaxSummaryBytes); !e.empty()) return e;
-  const nlohmann::json j = nlohmann::json::parse(bytes.begin(), bytes.end(), nullptr, false);
-  const std::string where = "'" + summary.string() + "'";
+  return parse_recorded_run(
+      std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()),
+      "'" + summary.string() + "'", out);
+}
+
+std::string parse_recorded_run(std::string_view text, const std::string& where, RecordedRun& out) {
+  out = RecordedRun{};
+  const nlohmann::json j = nlohmann::json::parse(text.begin(), text.end(), nullptr, false);
   if (j.is_discarded()) return where + " is not valid JSON";
   if (!j.is_object() || !j.contains("config") || !j["config"].is_object())
     return where + " has no \"config\" object";
@@ -198,7 +218,9 @@ std::string read_recorded_run(const std::string& policy_path, RecordedRun& out) 
   out.found = true;
   out.task = name;
   if (c.contains("observation_size")) {
-    if (!c["observation_size"].is_number_integer() || c["observation_size"].get<long long>() < 1)
+    const nlohmann::json& n = c["observation_size"];
+    if (!n.is_number_integer() || n.get<long long>() < 1 ||
+        n.get<long long>() > std::numeric_limits<int>::max())
       return where + " holds an invalid \"observation_size\"";
     out.observation_size = c["observation_size"].get<int>();
   }

@@ -6,10 +6,13 @@
 //   DIR/summary.json    the run's settings, where it is, its evaluations' summary, its files
 //   DIR/checkpoint.bin  checkpoint.hpp
 //   DIR/policy.bin/.hpp, DIR/best_policy.bin/.hpp   the last and the best evaluation's policy
+//   DIR/guard.bin/.hpp  the last policy with its critics and the oracle, for deployment with a
+//                       fallback (ccge/rl/guard.hpp; QuadX tasks)
 #pragma once
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -23,7 +26,7 @@ namespace ccge::host::train {
 struct RunPaths {
   explicit RunPaths(const std::string& dir);
   std::string dir, eval_csv, episodes_csv, summary, checkpoint, policy_bin, policy_hpp,
-      best_policy_bin, best_policy_hpp, plot;
+      best_policy_bin, best_policy_hpp, guard_bin, guard_hpp, plot;
 };
 
 // The largest summary.json this ccge reads (a long run's is tens of KB).
@@ -66,5 +69,7 @@ struct RecordedRun {
   int observation_size = -1;  // -1: not recorded
 };
 std::string read_recorded_run(const std::string& policy_path, RecordedRun& out);
+// The same on summary.json's text (`where` names it in the messages); it throws nothing.
+std::string parse_recorded_run(std::string_view text, const std::string& where, RecordedRun& out);
 
 }  // namespace ccge::host::train

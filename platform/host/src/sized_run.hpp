@@ -132,11 +132,24 @@ class SizedRun {
   virtual std::string restore_learner(const std::uint8_t* data, std::size_t size) = 0;
   virtual std::string restore_loop(const std::uint8_t* data, std::size_t size) = 0;
 
+  // --bootstrap-oracle: the loop's oracle becomes the deterministic policy of `blob` (a
+  // policy.bin of this shape, frozen) from the next step on. "" or what is wrong (nothing
+  // changes then).
+  virtual std::string adopt_oracle_policy(const std::vector<std::uint8_t>& blob) = 0;
+
   // The actor as policy.bin (ccge::nn::save) and as a firmware header (policy_export.hpp) of
   // a policy blob of this shape (the current one's or a kept one's); empty when it fails.
   virtual std::vector<std::uint8_t> policy_blob() const = 0;
   virtual std::string policy_header(const std::vector<std::uint8_t>& blob,
                                     const PolicyHeaderOptions& options) const = 0;
+
+  // The learner's guard as it is now (guard.bin: the actor, the critics and their offsets, the
+  // training's decision settings; ccge/rl/guard_file.hpp), and a guard file of this shape as a
+  // firmware header (guard_export.hpp) whose probes are the first observations of evaluation
+  // episode 0 flown by the guard at the training lambda. Empty for a task without an oracle.
+  virtual std::vector<std::uint8_t> guard_blob() const = 0;
+  virtual std::string guard_header(const std::vector<std::uint8_t>& blob,
+                                   const std::string& source) const = 0;
 };
 
 // A saved policy (policy.bin) flown deterministically.
@@ -155,7 +168,9 @@ struct SizedRunSpec {
   int hidden = 0, batch = 0;
   rl::LearnerConfig learner{};
   rl::TrainingConfig training{};
-  bool oracle = true;  // the task's oracle acts (CCGE); off, its action is zeros (SAC)
+  bool oracle = true;             // the task's oracle acts (CCGE); off, its action is zeros (SAC)
+  rl::ScheduleConfig schedule{};  // the loop's roll-in (JSRL, AWAC) and replay policy
+  bool dense_reward = false;      // Waypoints: the training episodes' reward is the dense one
 };
 
 // Null when this ccge was not built for (task, hidden, batch).

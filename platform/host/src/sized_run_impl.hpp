@@ -8,12 +8,15 @@
 #include <vector>
 
 #include "ccge/nn/serialize.hpp"
+#include "ccge/rl/bootstrapped_oracle.hpp"
 #include "ccge/rl/learner.hpp"
 #include "ccge/rl/policy.hpp"
 #include "ccge/rl/training.hpp"
+#include "ccge_host/guard_export.hpp"
 #include "ccge_host/policy_export.hpp"
 #include "ccge_host/two_core_training.hpp"
 #include "evaluation.hpp"
+#include "sized_guard.hpp"
 #include "sized_run.hpp"
 #include "sizes.hpp"
 #include "tasks.hpp"
@@ -27,16 +30,25 @@ class SizedRunImpl final : public SizedRun {
   using Oracle = typename Task::Oracle;
   using LearnerT = rl::Learner<float, Env::kObservationSize, Env::kActionSize, Hidden, Batch>;
   using Actor = typename LearnerT::Actor;
-  using Loop = rl::TrainingLoop<Env, Oracle, LearnerT, kReplayCapacity>;
+  // The loop's oracle: the task's, until --bootstrap-oracle adopts a frozen policy.
+  using FrozenPolicy =
+      rl::DeterministicPolicy<float, Env::kObservationSize, Env::kActionSize, Hidden>;
+  using LoopOracle = rl::BootstrappedOracle<Oracle, FrozenPolicy>;
+  using Loop = rl::TrainingLoop<Env, LoopOracle, LearnerT, kReplayCapacity>;
   using TwoCore = TwoCoreTraining<Loop>;
+  using GuardOf =
+      rl::Guard<float, Env::kObservationSize, Env::kActionSize, Hidden, LearnerT::kCritics, Oracle>;
 
   // Everything large is allocated here, once.
   explicit SizedRunImpl(const SizedRunSpec& spec)
-      : env_(Task::make_env()),
+      : env_(make_training_env(spec)),
         eval_env_(Task::make_env()),
         oracle_(Task::make_oracle(spec.oracle && Task::kHasOracle)),
+        frozen_oracle_(std::make_unique<FrozenPolicy>()),
+        loop_oracle_(std::make_unique<LoopOracle>(*oracle_, *frozen_oracle_)),
         learner_(std::make_unique<LearnerT>(spec.learner)),
-        loop_(std::make_unique<Loop>(*env_, *oracle_, *learner_, spec.training)) {}
+        loop_(std::make_unique<Loop>(*env_, *loop_oracle_, *learner_, spec.training,
+                                     spec.schedule)) {}
 
   int observation_size() const override { return Env::kObservationSize; }
   int action_size() const override { return Env::kActionSize; }
@@ -135,6 +147,14 @@ class SizedRunImpl final : public SizedRun {
     return {};
   }
 
+  std::string adopt_oracle_policy(const std::vector<std::uint8_t>& blob) override {
+    if (const nn::LoadError e = nn::load(frozen_oracle_->net(), blob.data(), blob.size());
+        e != nn::LoadError::Ok)
+      return std::string("the oracle's policy: ") + nn::describe(e);
+    loop_oracle_->adopt();
+    return {};
+  }
+
   std::vector<std::uint8_t> policy_blob() const override {
     std::vector<std::uint8_t> blob(nn::serialized_size<Actor>());
     if (nn::save(learner_->actor(), blob.data(), blob.size()) != blob.size()) blob.clear();
@@ -147,9 +167,69 @@ class SizedRunImpl final : public SizedRun {
     return host::policy_header(*actor, options);
   }
 
+  std::vector<std::uint8_t> guard_blob() const override {
+    if constexpr (!Task::kHasOracle) {
+      return {};
+    } else {
+      using GuardPolicy = typename GuardOf::Policy;
+      auto policy = std::make_unique<GuardPolicy>();
+      std::vector<float> flat(LearnerT::kRolloutParams);
+      learner_->export_rollout_parameters(flat.data());
+      policy->import_parameters(flat.data());
+      const rl::LearnerConfig& c = learner_->config();
+      const rl::GuardFileInfo info{guard_task_tag(Task::kId), c.uncertainty, c.lambda, c.q_epsilon};
+      std::vector<std::uint8_t> blob(rl::guard_file_size<GuardPolicy>());
+      if (rl::save_guard_file(*policy, info, blob.data(), blob.size()) != blob.size()) blob.clear();
+      return blob;
+    }
+  }
+  std::string guard_header(const std::vector<std::uint8_t>& blob,
+                           const std::string& source) const override {
+    if constexpr (!Task::kHasOracle) {
+      return {};
+    } else {
+      constexpr int kProbes = 32;
+      auto guard = std::make_unique<GuardOf>(*Task::make_oracle(true));
+      rl::GuardFileInfo info;
+      if (rl::load_guard_file(guard->policy(), blob.data(), blob.size(), &info,
+                              guard_task_tag(Task::kId)) != rl::GuardFileError::Ok)
+        return {};
+      const rl::GuardSettings deploy = rl::guard_settings(info);
+      guard->configure(deploy);
+      guard->reset();
+      // The probes: evaluation episode 0 as the guard flies it.
+      auto env = Task::make_env();
+      std::vector<float> probes;
+      auto obs = env->reset(rl::episode_seed(kEvalSeedBase, 0));
+      for (int p = 0; p < kProbes; ++p) {
+        probes.insert(probes.end(), obs.begin(), obs.end());
+        const auto s = guard->step(obs.data());
+        const auto r = env->step(s.action);
+        if (r.terminated || r.truncated) break;
+        obs = r.observation;
+      }
+      GuardHeaderOptions options;
+      options.source = source;
+      options.oracle = "of the task (platform/host/src/tasks.hpp)";
+      return host::guard_header(guard->policy(), *Task::make_oracle(true), info, deploy,
+                                probes.data(),
+                                static_cast<int>(probes.size() / Env::kObservationSize), options);
+    }
+  }
+
  private:
+  // Training episodes (dense Waypoints reward on request); evaluations keep the task's own.
+  static std::unique_ptr<Env> make_training_env(const SizedRunSpec& spec) {
+    if constexpr (requires { Task::make_env(true); })
+      return Task::make_env(spec.dense_reward);
+    else
+      return Task::make_env();
+  }
+
   std::unique_ptr<Env> env_, eval_env_;
   std::unique_ptr<Oracle> oracle_;
+  std::unique_ptr<FrozenPolicy> frozen_oracle_;
+  std::unique_ptr<LoopOracle> loop_oracle_;
   std::unique_ptr<LearnerT> learner_;
   std::unique_ptr<Loop> loop_;
   std::unique_ptr<LearnerT> policy_;  // two-core: the acting copy

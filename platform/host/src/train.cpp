@@ -153,7 +153,7 @@ CLI::App* add_train_command(CLI::App& app) {
       "train", "train SAC or CCGE on a task: evaluations, logs, checkpoints, policy export");
   c.options = std::make_unique<FieldOptions>(*cmd);
   c.options->add(c.settings);
-  c.options->add(c.learner, {"seed", "target_entropy_is_default"});
+  c.options->add(c.learner, {"seed", "target_entropy_is_default", "actor_loss"});
   c.options->add(c.runtime);
   cmd->add_option("--out", c.out, "run directory (logs, checkpoint, policy)")->default_str(c.out);
   cmd->add_flag("--overwrite", c.overwrite,
@@ -181,7 +181,8 @@ CLI::App* add_train_command(CLI::App& app) {
   cmd->get_option("--env-seed")->default_str("from --seed");
   cmd->get_option("--sample-seed")->default_str("from --seed");
   cmd->get_option("--oracle-use")
-      ->description("ccge: both (guidance and supervision), guidance or supervision (sac: off)");
+      ->description(
+          "ccge: both (guidance and supervision), guidance or supervision (sac, jsrl, awac: off)");
   return cmd;
 }
 
@@ -193,8 +194,13 @@ int run_train(const CLI::App&) {
   train::RunSettings& s = c.settings;
   for (const train::TaskDefault& d : train::kTaskDefaults)
     if (d.task == s.task) c.options->set_default(d.field, d.value);
-  if (s.task == TaskId::Pendulum && s.algo == Algo::Ccge)
-    return fail("--task pendulum has no oracle, so --algo ccge cannot run on it (use --algo sac)");
+  if (s.task == TaskId::Pendulum && train::algo_uses_oracle(s.algo))
+    return fail(std::string("--task pendulum has no oracle, so --algo ") +
+                train::algo_name(s.algo) + " cannot run on it (use --algo sac)");
+  if (s.bootstrap_oracle && !train::algo_uses_oracle(s.algo))
+    return fail("--bootstrap-oracle replaces the oracle: it needs --algo ccge, jsrl or awac");
+  if (s.dense_reward && s.task != TaskId::Waypoints)
+    return fail("--dense-reward is for --task waypoints (the other tasks' rewards are dense)");
   if (!train::sizes_supported(s.task, s.hidden, s.batch))
     return fail("--hidden " + std::to_string(s.hidden) + " --batch " + std::to_string(s.batch) +
                 " is not built into this ccge; the learner's sizes are compile-time, built "
@@ -203,15 +209,24 @@ int run_train(const CLI::App&) {
                 " (others: cmake -DCCGE_TRAIN_SIZES=..., docs/architecture.md)");
 
   rl::LearnerConfig l = c.learner;
-  if (s.algo == Algo::Sac) {
-    if (c.options->given("oracle_use") && l.oracle != rl::OracleUse::Off)
-      std::fprintf(stderr, "ccge train: note: --oracle-use has no effect with --algo sac\n");
-    if (c.options->given("lambda"))
-      std::fprintf(stderr, "ccge train: note: --lambda has no effect with --algo sac\n");
+  const std::string with_algo =
+      std::string(" has no effect with --algo ") + train::algo_name(s.algo);
+  auto note_unused = [&](const char* field) {
+    if (c.options->given(field))
+      std::fprintf(stderr, "ccge train: note: %s%s\n", flag_of(field).c_str(), with_algo.c_str());
+  };
+  if (s.algo != Algo::Ccge) {  // the baselines' learner never uses the oracle itself
+    if (l.oracle != rl::OracleUse::Off) note_unused("oracle_use");
+    note_unused("lambda");
     l.oracle = rl::OracleUse::Off;
   } else if (l.oracle == rl::OracleUse::Off) {
     return fail("--oracle-use off is plain SAC: use --algo sac");
   }
+  l.actor_loss = s.algo == Algo::Awac ? rl::ActorLoss::Awac : rl::ActorLoss::Sac;
+  if (s.algo != Algo::Jsrl) note_unused("jsrl_horizon");
+  if (s.algo != Algo::Awac)
+    for (const char* field : {"awac_lambda", "awac_demonstrations", "awac_pretrain_epochs"})
+      note_unused(field);
   l.target_entropy_is_default = !c.options->given("target_entropy");
   l.seed = s.seed;
   if (!c.options->given("env_seed")) s.training.env_seed = rl::episode_seed(s.seed, 0xE5);
@@ -301,6 +316,22 @@ int run_export(const CLI::App&) {
   if (std::string e = write_file_atomic(base + ".bin", blob.data(), blob.size()); !e.empty())
     return refuse(e);
   if (std::string e = write_file_atomic(base + ".hpp", header); !e.empty()) return refuse(e);
+  // The last policy's guard too (its critics are in the checkpoint; the best policy's are not).
+  if (const std::vector<std::uint8_t> guard =
+          best ? std::vector<std::uint8_t>{} : sized->guard_blob();
+      !guard.empty()) {
+    const std::string guard_header = sized->guard_header(guard, options.source);
+    if (guard_header.empty()) return refuse("cannot write the guard header");
+    if (std::string e = write_file_atomic(out + "/guard.bin", guard.data(), guard.size());
+        !e.empty())
+      return refuse(e);
+    if (std::string e = write_file_atomic(out + "/guard.hpp", guard_header); !e.empty())
+      return refuse(e);
+    std::printf(
+        "ccge export: %s/guard.bin and %s/guard.hpp (the policy with its critics and the "
+        "oracle)\n",
+        out.c_str(), out.c_str());
+  }
   std::printf("ccge export: %s.bin and %s.hpp (%s, hidden %u, %s %llu)\n", base.c_str(),
               base.c_str(), train::task_name(d.task), d.hidden,
               best ? "best evaluation at step" : "step", static_cast<unsigned long long>(step));

@@ -1,5 +1,6 @@
 #include "training_run.hpp"
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -124,8 +125,10 @@ class TrainingRun {
     spec.batch = settings_.batch;
     spec.learner = req_.resume != nullptr ? rl::LearnerConfig{} : req_.learner;
     spec.training = settings_.training;
-    spec.oracle = req_.resume != nullptr ? req_.resume->descriptor.algo == Algo::Ccge
-                                         : req_.learner.oracle != rl::OracleUse::Off;
+    spec.oracle = algo_uses_oracle(settings_.algo);
+    spec.schedule = settings_.schedule;
+    spec.schedule.roll_in = roll_in_of(settings_.algo);
+    spec.dense_reward = settings_.dense_reward;
     sized_ = make_sized_run(spec);
     if (sized_ == nullptr) {
       fail("--hidden " + std::to_string(spec.hidden) + " --batch " + std::to_string(spec.batch) +
@@ -164,9 +167,13 @@ class TrainingRun {
       if (make_sized_policy(settings_.task, state_.best_policy, why) == nullptr)
         return "the best policy: " + why;
     }
+    if (state_.oracle_step >= 0)
+      if (std::string e = sized_->adopt_oracle_policy(state_.oracle_policy); !e.empty())
+        return "the bootstrapped oracle: " + e;
     const rl::LearnerConfig& c = sized_->learner_config();
     if (sized_->env_steps() != d.env_steps || sized_->episodes() != d.episodes ||
-        c.oracle != d.oracle_use || c.uncertainty != d.uncertainty)
+        c.oracle != d.oracle_use || c.uncertainty != d.uncertainty ||
+        (c.actor_loss == rl::ActorLoss::Awac) != (settings_.algo == Algo::Awac))
       return "the checkpoint's pieces disagree with each other (corrupt)";
     if (!d.with_replay)
       std::fprintf(stderr,
@@ -275,6 +282,17 @@ class TrainingRun {
     return write_file_atomic(hpp, header);
   }
 
+  // DIR/guard.bin and DIR/guard.hpp of the learner now (QuadX tasks): "" or what failed.
+  std::string write_guard_files(const std::string& source) const {
+    const std::vector<std::uint8_t> blob = sized_->guard_blob();
+    if (blob.empty()) return {};  // no oracle to hand control to
+    if (std::string e = write_file_atomic(paths_.guard_bin, blob.data(), blob.size()); !e.empty())
+      return e;
+    const std::string header = sized_->guard_header(blob, source);
+    if (header.empty()) return "cannot write the guard header";
+    return write_file_atomic(paths_.guard_hpp, header);
+  }
+
   // On resume: best_policy.bin/.hpp are rewritten from the checkpoint (a later session may
   // have written a best that this checkpoint does not hold), or removed when it holds none.
   bool restore_best_policy() {
@@ -310,6 +328,34 @@ class TrainingRun {
                                            paths_.best_policy_hpp, best_source());
         !e.empty())
       write_failed("best policy not written: " + e);
+  }
+
+  // --bootstrap-oracle: after an evaluation, a learner that ranks above the loop's current
+  // oracle on the same evaluation episodes (best_row's order: more targets, then a higher
+  // return; a tie keeps the oracle) becomes the oracle, frozen. The current oracle's level is
+  // the task oracle's flight of those episodes, or the row at which its policy was adopted.
+  // True when it adopted.
+  bool bootstrap_oracle() {
+    if (!settings_.bootstrap_oracle || oracle_level_.returns.empty()) return false;
+    const EvalRow& row = state_.rows.back();
+    EvalRow bar;
+    if (state_.oracle_step >= 0) {
+      for (const EvalRow& r : state_.rows)
+        if (static_cast<std::int64_t>(r.step) == state_.oracle_step) bar = r;
+    } else {
+      bar.mean_targets = mean_se(oracle_level_.targets).mean;
+      bar.mean_return = mean_se(oracle_level_.returns).mean;
+    }
+    const std::vector<EvalRow> pair = {bar, row};
+    if (best_row(pair, targets_task()) != &pair[1]) return false;
+    std::vector<std::uint8_t> blob = sized_->policy_blob();
+    if (std::string e = sized_->adopt_oracle_policy(blob); !e.empty()) {
+      write_failed("bootstrapped oracle not adopted: " + e);
+      return false;
+    }
+    state_.oracle_step = static_cast<std::int64_t>(row.step);
+    state_.oracle_policy = std::move(blob);
+    return true;
   }
 
   // ---------------------------------------------------------------------------------------
@@ -365,16 +411,25 @@ class TrainingRun {
   // Runs an evaluation now and records it (eval.csv rewritten, summary refreshed).
   void record_evaluation(Progress& progress) {
     const auto t0 = Clock::now();
+    bool adopted = false;
     {
       LearnerAtRest at_rest(*sized_);
       state_.rows.push_back(evaluate());
       keep_if_best();
+      adopted = bootstrap_oracle();
     }
     if (std::string e = write_file_atomic(paths_.eval_csv, eval_csv(state_.rows)); !e.empty())
       write_failed("eval.csv not written: " + e);
     write_summary(false, false);
     overhead_s_ += seconds_since(t0);
     progress.evaluation(state_.rows.back(), settings_.total_steps);
+    if (adopted) {
+      progress.finish();
+      std::printf("ccge train: step %lld: the learner's policy is the oracle from now on (%s)\n",
+                  static_cast<long long>(state_.oracle_step),
+                  eval_brief(state_.rows.back(), targets_task()).c_str());
+      std::fflush(stdout);
+    }
   }
 
   // ---------------------------------------------------------------------------------------
@@ -517,6 +572,8 @@ class TrainingRun {
                                source_text("step " + std::to_string(done)));
         !e.empty())
       write_failed("policy export failed: " + e);
+    if (std::string e = write_guard_files(source_text("step " + std::to_string(done))); !e.empty())
+      write_failed("guard export failed: " + e);
     if (!interrupted_ && write_failures_.empty()) compare_with_oracle();
     const bool finished = !interrupted_ && write_failures_.empty();
     write_summary(finished, true);
@@ -603,7 +660,13 @@ class TrainingRun {
                   {"checkpoint_step", written_step_ >= 0 ? nlohmann::json(written_step_) : nullptr},
                   {"policy_bin", paths_.policy_bin},
                   {"policy_hpp", paths_.policy_hpp},
+                  {"guard_bin", sized_->guard_blob().empty() ? nlohmann::json(nullptr)
+                                                             : nlohmann::json(paths_.guard_bin)},
                   {"plot", plot_command()}};
+    j["bootstrapped_oracle"] = {
+        {"enabled", settings_.bootstrap_oracle},
+        {"adopted_at_step",
+         state_.oracle_step >= 0 ? nlohmann::json(state_.oracle_step) : nullptr}};
     j["best_policy"] = {
         {"step", state_.best_step >= 0 ? nlohmann::json(state_.best_step) : nullptr},
         {"tracked_from_step", state_.best_tracked_from_step},
@@ -663,9 +726,20 @@ class TrainingRun {
     else if (n > 1)
       std::printf(" (observing the next %d targets)", n);
     std::printf(", %s", algo_name(settings_.algo));
+    const rl::ScheduleConfig& sc = settings_.schedule;
     if (settings_.algo == Algo::Ccge)
       std::printf(" (%s uncertainty, oracle %s, lambda %g)", uncertainty_name(c.uncertainty),
                   oracle_use_name(c.oracle), static_cast<double>(c.lambda));
+    else if (settings_.algo == Algo::Jsrl)
+      std::printf(" (the oracle acts the first h ~ U{0..%d} steps of each episode)",
+                  sc.jsrl_horizon > 0 ? sc.jsrl_horizon : sized_->max_episode_steps());
+    else if (settings_.algo == Algo::Awac)
+      std::printf(" (%d oracle demonstrations, %d pre-training epochs, lambda %g)",
+                  sc.awac_demonstrations, sc.awac_pretrain_epochs,
+                  static_cast<double>(c.awac_lambda));
+    if (sc.replay == rl::ReplayPolicy::Reservoir) std::printf(", reservoir replay");
+    if (settings_.bootstrap_oracle) std::printf(", bootstrapped oracle");
+    if (settings_.dense_reward) std::printf(", dense reward");
     std::printf(", hidden %d, batch %d, seed %llu, %lld steps -> %s\n", settings_.hidden,
                 settings_.batch, static_cast<unsigned long long>(settings_.seed),
                 static_cast<long long>(settings_.total_steps), req_.out.c_str());
@@ -712,6 +786,11 @@ class TrainingRun {
                   paths_.checkpoint.c_str(), static_cast<long long>(written_step_),
                   req_.out.c_str());
     std::printf("  policy        %s, %s\n", paths_.policy_bin.c_str(), paths_.policy_hpp.c_str());
+    if (has_oracle(settings_.task))
+      std::printf(
+          "  guard         %s, %s (the policy with its critics and the oracle: ccge eval "
+          "--guard)\n",
+          paths_.guard_bin.c_str(), paths_.guard_hpp.c_str());
     if (state_.best_step >= 0) {
       std::printf("  best policy   %s, %s (step %lld", paths_.best_policy_bin.c_str(),
                   paths_.best_policy_hpp.c_str(), static_cast<long long>(state_.best_step));
@@ -722,15 +801,16 @@ class TrainingRun {
     }
     std::printf("  summary       %s\n", paths_.summary.c_str());
     std::printf("  plot          %s\n", plot_command().c_str());
-    const std::string who = settings_.algo == Algo::Ccge ? "CCGE" : "SAC";
+    std::string who = algo_name(settings_.algo);
+    for (char& ch : who) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
     for (const Comparison& x : comparisons_) {
       const MeanSe d = targets ? mean_se(paired_differences(x.policy.targets, x.oracle.targets))
                                : mean_se(paired_differences(x.policy.returns, x.oracle.returns));
       std::printf(
-          "%s, %s: %s %s, PID oracle %s, on the same %zu episodes%s (%s %+.2f +- %.2f)\n",
-          x.label == "final policy" ? "ccge train" : "          ", x.label.c_str(), who.c_str(),
-          level_text(x.policy, targets).c_str(), level_text(x.oracle, targets).c_str(),
-          x.policy.returns.size(), x.first > 0 ? " it was not chosen on" : "",
+          "ccge train: %s: %s %s, PID oracle %s, on the same %zu episodes%s (%s %+.2f +- %.2f)\n",
+          x.label.c_str(), who.c_str(), level_text(x.policy, targets).c_str(),
+          level_text(x.oracle, targets).c_str(), x.policy.returns.size(),
+          x.first > 0 ? " it was not chosen on" : "",
           targets ? "paired difference in targets" : "paired difference in return", d.mean, d.se);
     }
   }

@@ -1,10 +1,12 @@
 // Writes a guard (ccge/rl/guard.hpp: actor, critics with their uncertainty offsets, and the
 // decision settings) as a C++ header that firmware compiles in (no file system, no parser):
 //
-//   alignas(64) inline constexpr float kGuardActorParams[]    the actor's flat Mlp array
-//   alignas(64) inline constexpr float kGuardCriticParams[]   critic c at c *
-//   kGuardCriticParamCount inline constexpr float kGuardUncertaintyOffsets[]         one per critic
-//   template <typename Policy> void load_parameters(Policy&)  copies them into guard.policy()
+// clang-format off
+//   alignas(64) inline constexpr float kGuardActorParams[]   the actor's flat Mlp array
+//   alignas(64) inline constexpr float kGuardCriticParams[]  critic c at c * kGuardCriticParamCount
+//   inline constexpr float kGuardUncertaintyOffsets[]        one per critic
+//   template <typename Policy> void load_parameters(Policy&) copies them into guard.policy()
+// clang-format on
 //
 // each array exactly as it is in memory (column-major weights, 16-element aligned segments,
 // zero padding), printed with %.9g so that every float reads back bit for bit; the sizes, the

@@ -34,7 +34,7 @@ target_include_directories(test_no_alloc PRIVATE ${PROJECT_SOURCE_DIR}/sim/inclu
 ccge_add_test(test_control test_control.cpp test_pendulum.cpp)
 target_include_directories(test_control PRIVATE ${PROJECT_SOURCE_DIR}/sim/include)
 
-# sim: QuadX dynamics on ODE and the QuadX tasks (issue 3).
+# sim: QuadX dynamics on ODE and the QuadX tasks.
 ccge_add_test(test_sim test_quadx_physics.cpp test_quadx_tasks.cpp)
 target_link_libraries(test_sim PRIVATE ccge::sim)
 
@@ -51,7 +51,7 @@ ccge_target_warnings(test_learning)
 target_compile_options(test_learning PRIVATE -Wno-double-promotion)
 gtest_discover_tests(test_learning DISCOVERY_MODE PRE_TEST PROPERTIES LABELS learning)
 
-# The two-core runtime (issue 5): SPSC queue and parameter snapshot, single-threaded and under
+# The two-core runtime: SPSC queue and parameter snapshot, single-threaded and under
 # concurrent stress, the host's thread placement and pacer, and two-core training; label
 # "runtime" (the tsan preset runs only these).
 find_package(Threads REQUIRED)
@@ -66,3 +66,37 @@ gtest_discover_tests(test_runtime DISCOVERY_MODE PRE_TEST PROPERTIES LABELS runt
 # (counting_allocator.cpp replaces the global allocator; not built under ThreadSanitizer).
 ccge_add_test(test_runtime_no_alloc test_runtime_no_alloc.cpp counting_allocator.cpp)
 target_link_libraries(test_runtime_no_alloc PRIVATE ccge::host_runtime ccge::sim)
+
+# The deployed guard (policy, critics and oracle: ccge/rl/guard.hpp), its file
+# (ccge/rl/guard_file.hpp), and the simulator's distribution shifts (QuadXShift).
+# counting_allocator.cpp replaces the global allocator (the guard's step allocates nothing).
+ccge_add_test(test_guard test_guard.cpp test_guard_file.cpp counting_allocator.cpp)
+target_link_libraries(test_guard PRIVATE ccge::sim)
+target_sources(test_sim PRIVATE test_quadx_shift.cpp)
+
+# The link between a simulator and a learning flight controller (ccge/link: frames, the SITL
+# messages), the compact replay store the firmware's learner uses (ccge/rl/compact_replay.hpp),
+# and the onboard training halves against TrainingLoop on QuadX-Hover (ccge/rl/onboard.hpp).
+ccge_add_test(test_frame test_frame.cpp test_compact_replay.cpp)
+ccge_add_test(test_onboard test_onboard.cpp)
+target_link_libraries(test_onboard PRIVATE ccge::sim)
+# The frame decoder's fuzz target (fuzz/fuzz_frame_decoder.cpp) built without libFuzzer, replaying
+# its seed corpus: the target stays compiled and its checks run on every build.
+add_executable(fuzz_frame_decoder_corpus fuzz/fuzz_frame_decoder.cpp)
+target_compile_definitions(fuzz_frame_decoder_corpus PRIVATE CCGE_FUZZ_STANDALONE)
+target_link_libraries(fuzz_frame_decoder_corpus PRIVATE ccge::core)
+ccge_target_warnings(fuzz_frame_decoder_corpus)
+add_test(NAME fuzz_frame_decoder_corpus
+  COMMAND fuzz_frame_decoder_corpus ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/frame_decoder)
+set_tests_properties(fuzz_frame_decoder_corpus PROPERTIES
+  PASS_REGULAR_EXPRESSION "fuzz_frame_decoder: [1-9][0-9]* inputs ran clean")
+
+# The baselines' training schedules (ccge/rl/training.hpp: JSRL-random's roll-in, AWAC's
+# demonstrations and pre-training, the reservoir store in the loop, resume equality) and the
+# bootstrapped oracle (ccge/rl/bootstrapped_oracle.hpp), on a small counting task.
+ccge_add_test(test_schedules test_schedules.cpp)
+
+# Non-finite values injected into a task's observations and rewards during training: refused,
+# counted, and never reaching the learner's weights or optimizer moments.
+ccge_add_test(test_non_finite test_non_finite.cpp)
+target_link_libraries(test_non_finite PRIVATE ccge::sim)

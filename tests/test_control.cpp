@@ -474,6 +474,41 @@ TEST(QuadXPidOracle, ResetClearsTheIntegrators) {
   expect_action(first, v, v, 0, (0.3 + 0.5 / 30) / 0.4 - 1.0);
 }
 
+TEST(QuadXPidOracle, NonFiniteObservationRepeatsTheLastActionAndLeavesTheLoopsAlone) {
+  QuadXPidOracle o(kDt), twin(kDt);
+  const Obs a = obs_with({0.3f, -0.2f, 0.5f}), b = obs_with({-0.1f, 0.4f, 1.0f});
+  const QuadXAction neutral = o.step([] {
+    Obs bad = obs_with({0, 0, 0});
+    bad[ob::kTargets] = std::numeric_limits<float>::quiet_NaN();
+    return bad;
+  }()
+                                         .data());
+  // Before any valid step: the neutral command (no rates, zero thrust).
+  expect_action(neutral, 0, 0, 0, -1);
+  const QuadXAction first = o.step(a.data());
+  twin.step(a.data());
+  // One bad value in each field the cascade reads: the last action again, nothing integrated.
+  for (int field :
+       {ob::kTargets, ob::kTargets + 2, ob::kLinearVelocity + 1, ob::kEuler, ob::kEuler + 1}) {
+    for (float bad :
+         {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+      Obs poisoned = b;
+      poisoned[field] = bad;
+      const QuadXAction held = o.step(poisoned.data());
+      for (int i = 0; i < 4; ++i) EXPECT_EQ(held[i], first[i]) << field << " " << i;
+    }
+  }
+  EXPECT_EQ(o.rejected_observations(), 11u);
+  // The next finite observation gives what an oracle that never saw the bad ones gives.
+  const QuadXAction after = o.step(b.data()), want = twin.step(b.data());
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(after[i], want[i]) << i;
+  // A bad value the cascade does not read (the yaw rate) is not a reason to hold.
+  Obs yaw = b;
+  yaw[ob::kAngularVelocity + 2] = std::numeric_limits<float>::quiet_NaN();
+  o.step(yaw.data());
+  EXPECT_EQ(o.rejected_observations(), 11u);
+}
+
 TEST(QuadXPidOracle, ReadsOnlyTheFirstTargetAndTheFeedbackStates) {
   std::array<float, ob::size(3)> big{};
   Obs small{};

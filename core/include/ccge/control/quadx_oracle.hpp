@@ -9,9 +9,15 @@
 // The same structure holds a hover point for QuadX-Hover (its delta is observed like a target).
 // reset() at every episode start; step() every agent step whichever policy acted, so the PID
 // state follows the flight. The result is in the learner's normalised action space.
+// An observation with a non-finite value among those the cascade reads (the target delta, the
+// body velocity, roll and pitch) is not fed to the loops: step() repeats its last action (the
+// neutral command before the first) and counts it, so one bad sensor reading cannot leave NaN
+// in the integrators for the rest of the episode.
 #pragma once
 
 #include <array>
+#include <cmath>
+#include <cstdint>
 
 #include "ccge/control/oracle.hpp"
 #include "ccge/control/pid.hpp"
@@ -45,6 +51,7 @@ class QuadXPidOracle {
   void reset() noexcept {
     velocity_.reset();
     height_.reset();
+    last_ = to_normalized(QuadXSetpoint{});
   }
 
   // obs: a QuadX observation (quadx_observation.hpp) whose first target is the goal.
@@ -52,6 +59,13 @@ class QuadXPidOracle {
     namespace o = quadx_obs;
     const float* delta = obs + o::kTargets;
     const float* v = obs + o::kLinearVelocity;
+    const float read[] = {delta[0], delta[1], delta[2],           v[0],
+                          v[1],     v[2],     obs[o::kEuler + 0], obs[o::kEuler + 1]};
+    for (float x : read)
+      if (!std::isfinite(x)) {
+        ++rejected_observations_;
+        return last_;
+      }
     const std::array<float, 2> vel_out = velocity_.step({delta[0] - v[0], delta[1] - v[1]}, dt_);
     const float roll_cmd = -vel_out[1];
     const float pitch_cmd = vel_out[0];
@@ -61,8 +75,13 @@ class QuadXPidOracle {
     sp.body_rates[2] = 0.0f;
     const float thrust = height_.step({delta[2] - v[2]}, dt_)[0];
     sp.thrust = thrust < 0.0f ? 0.0f : (thrust > kQuadXMaxThrust ? kQuadXMaxThrust : thrust);
-    return to_normalized(sp);
+    last_ = to_normalized(sp);
+    return last_;
   }
+
+  // Observations not fed to the loops (a non-finite value the cascade reads), since
+  // construction.
+  std::uint64_t rejected_observations() const noexcept { return rejected_observations_; }
 
  private:
   static float clip(float x, float limit) noexcept {
@@ -73,6 +92,8 @@ class QuadXPidOracle {
   QuadXOracleGains gains_;
   Pid<2> velocity_;
   Pid<1> height_;
+  QuadXAction last_ = to_normalized(QuadXSetpoint{});
+  std::uint64_t rejected_observations_ = 0;
 };
 
 static_assert(Oracle<QuadXPidOracle, kQuadXActionSize>);

@@ -70,6 +70,12 @@ enable_testing()
 if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
   add_subdirectory(platform/cortex-m)
 else()
+  # The fuzz preset: only the libFuzzer targets and what they need (tests/fuzz, clang).
+  option(CCGE_FUZZ "Host builds: only the libFuzzer targets (tests/fuzz; the fuzz preset)" OFF)
+  if(CCGE_FUZZ)
+    add_subdirectory(tests/fuzz)
+    return()
+  endif()
   if(CCGE_NATIVE)
     add_compile_options(-march=native)
     # GCC 12 false positives in its own avx512fintrin.h (_mm512_undefined_*, GCC PR105593),

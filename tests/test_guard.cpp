@@ -340,7 +340,7 @@ TEST(Guard, InvalidSettingsAreRefusedByNameAndTheOracleFlies) {
       {GuardSettings{kNaN, 1e-3f, Uncertainty::Explicit, 0}, "lambda"},
       {GuardSettings{0.1f, 0.0f, Uncertainty::Explicit, 0}, "q_epsilon"},
       {GuardSettings{0.1f, kNaN, Uncertainty::Explicit, 0}, "q_epsilon"},
-      {GuardSettings{0.1f, 1e-3f, static_cast<Uncertainty>(2), 0}, "uncertainty"},
+      {GuardSettings{0.1f, 1e-3f, static_cast<Uncertainty>(3), 0}, "uncertainty"},
       {GuardSettings{0.1f, 1e-3f, Uncertainty::Explicit, -1}, "hold_steps"},
   };
   for (const auto& [settings, field] : bad) {

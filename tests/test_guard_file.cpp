@@ -210,7 +210,7 @@ TEST(GuardFile, TaskFieldsAndValuesAreChecked) {
     refresh_checksums(c, false);
     return c;
   };
-  const Blob bad_u = with_u32(36, 2);  // no third uncertainty estimate
+  const Blob bad_u = with_u32(36, 3);  // no fourth uncertainty estimate
   EXPECT_EQ(ccge::rl::check_guard_file<SmallPolicy>(bad_u.data(), bad_u.size()),
             GuardFileError::InvalidField);
   for (const float bad : {-1.0f, std::numeric_limits<float>::quiet_NaN(), 1e7f}) {

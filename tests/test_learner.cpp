@@ -1,8 +1,11 @@
 // SAC-v2 / CCGE learner (core/include/ccge/rl/learner.hpp, guidance.hpp): the decision k on
-// hand-worked values, critic and uncertainty targets on hand-built networks, the per-sample
-// loss choice, gradients by finite differences, containment of non-finite values, checkpoints.
+// hand-worked values (the reference code's forms and the paper's implicit one), critic and
+// uncertainty targets on hand-built networks, the per-sample loss choice, the ablations,
+// AWAC's actor loss (hand-worked and by finite differences), gradients by finite differences,
+// containment of non-finite values, checkpoints.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -49,6 +52,52 @@ TEST(Guidance, ImplicitHandWorked) {
   EXPECT_DOUBLE_EQ(d.improvement, 4.0);
   EXPECT_DOUBLE_EQ(d.k, 4.0 / 9.0);
   EXPECT_TRUE(d.follow_oracle);
+}
+
+// The paper's implicit form (section 4.3.1): Q_UB = min_i Q_i + var_i Q_i (population
+// variance), k = improvement / |min_i Q_i(s,a_pi)|.
+TEST(Guidance, ImplicitPaperHandWorked) {
+  // Q(s,a_o) = {10, 12}: min 10, var 1 -> 11; Q(s,a_pi) = {8, 10}: min 8, var 1 -> 9.
+  // improvement = 2, k = 2 / 8.
+  const double qo[] = {10, 12}, qp[] = {8, 10};
+  auto d =
+      guidance_decision<double>(Uncertainty::ImplicitPaper, qo, nullptr, qp, nullptr, 2, 0.1, 1e-3);
+  EXPECT_DOUBLE_EQ(d.improvement, 2.0);
+  EXPECT_DOUBLE_EQ(d.k, 0.25);
+  EXPECT_TRUE(d.follow_oracle);
+  EXPECT_FALSE(
+      guidance_decision<double>(Uncertainty::ImplicitPaper, qo, nullptr, qp, nullptr, 2, 0.26, 1e-3)
+          .follow_oracle);
+  // Where the two implicit forms disagree: Q(s,a_o) = {5, 6} (min 5, var 0.25 -> 5.25),
+  // Q(s,a_pi) = {4, 8} (min 4, var 4 -> 8): the paper's improvement is 5.25 - 8 = -2.75 (never
+  // follow); the reference's is max 6 - min 4 = 2, k = 2 / |mean 6| (follow).
+  const double qo2[] = {5, 6}, qp2[] = {4, 8};
+  const auto paper = guidance_decision<double>(Uncertainty::ImplicitPaper, qo2, nullptr, qp2,
+                                               nullptr, 2, 0.1, 1e-3);
+  EXPECT_DOUBLE_EQ(paper.improvement, -2.75);
+  EXPECT_DOUBLE_EQ(paper.k, -2.75 / 4.0);
+  EXPECT_FALSE(paper.follow_oracle);
+  const auto reference =
+      guidance_decision<double>(Uncertainty::Implicit, qo2, nullptr, qp2, nullptr, 2, 0.1, 1e-3);
+  EXPECT_DOUBLE_EQ(reference.improvement, 2.0);
+  EXPECT_DOUBLE_EQ(reference.k, 2.0 / 6.0);
+  EXPECT_TRUE(reference.follow_oracle);
+  // Negative values and three critics: Q(s,a_o) = {-10, -12, -14} (min -14, var 8/3),
+  // Q(s,a_pi) = {-20, -20, -23} (min -23, var 2): improvement = (-14 + 8/3) - (-23 + 2),
+  // k = improvement / 23.
+  const double qo3[] = {-10, -12, -14}, qp3[] = {-20, -20, -23};
+  const auto three = guidance_decision<double>(Uncertainty::ImplicitPaper, qo3, nullptr, qp3,
+                                               nullptr, 3, 0.1, 1e-3);
+  const double improvement = (-14.0 + 8.0 / 3.0) - (-23.0 + 2.0);
+  EXPECT_NEAR(three.improvement, improvement, 1e-12);
+  EXPECT_NEAR(three.k, improvement / 23.0, 1e-12);
+  EXPECT_TRUE(three.follow_oracle);
+  // min Q(s,a_pi) = 0: guarded by q_epsilon.
+  const double qo4[] = {1, 1}, qp4[] = {0, 0};
+  EXPECT_DOUBLE_EQ(guidance_decision<double>(Uncertainty::ImplicitPaper, qo4, nullptr, qp4, nullptr,
+                                             2, 0.1, 1e-3)
+                       .k,
+                   1.0 / 1e-3);
 }
 
 TEST(Guidance, NegativeQUsesTheMagnitude) {
@@ -159,7 +208,7 @@ TEST(Learner, RejectsInvalidConfiguration) {
   c.gamma = 1.5f;
   auto l = std::make_unique<SmallLearner>(c);
   EXPECT_FALSE(l->ok());
-  EXPECT_STREQ(l->config_error(), "gamma must be in [0, 1)");
+  EXPECT_STREQ(l->config_error(), "gamma");  // the first field outside its range
   c = {};
   c.lambda = -1.0f;
   EXPECT_NE(c.error(), nullptr);
@@ -245,14 +294,17 @@ TEST(Learner, CriticAndUncertaintyTargetsHandWorked) {
   EXPECT_DOUBLE_EQ(l->last_target_u_bootstrap()(1), 0.0);
   EXPECT_GT(l->last_target_u_bootstrap()(2), 0.0);  // truncated: bootstraps
 
-  // The implicit variant trains no uncertainty head.
+  // The implicit variants train no uncertainty head.
   auto li = std::make_unique<SmallLearner>(ccge_config(Uncertainty::Implicit));
   EXPECT_EQ(li->critic_gradients(s).u, 0.0);
+  auto lp = std::make_unique<SmallLearner>(ccge_config(Uncertainty::ImplicitPaper));
+  EXPECT_EQ(lp->critic_gradients(s).u, 0.0);
 }
 
 // Per-sample choice between the supervised loss and the SAC loss, and the loss value.
 TEST(Learner, PerSampleLossChoiceHandWorked) {
-  for (const Uncertainty mode : {Uncertainty::Explicit, Uncertainty::Implicit}) {
+  for (const Uncertainty mode :
+       {Uncertainty::Explicit, Uncertainty::Implicit, Uncertainty::ImplicitPaper}) {
     auto l = std::make_unique<SmallLearner>(ccge_config(mode));
     const double mean[kAct] = {0.1, 0.0}, log_std[kAct] = {-2.0, -2.0};
     make_constant_actor(l->actor_for_testing(), mean, log_std);
@@ -316,6 +368,43 @@ TEST(Learner, SacNeverSupervises) {
   EXPECT_EQ(g->last_supervision().sum(), 0.0);
 }
 
+// The ablations of the paper's section 5.1 (quadx-and-ccge.md 5): guidance only = the rollout
+// override on and no supervised sample in the actor loss; supervision only = the supervised
+// loss and no override; both = CCGE; off = SAC. On hand-built networks where the oracle's
+// action is clearly better, so that the decision says "follow" for every sample.
+TEST(Learner, AblationsSplitGuidanceFromSupervision) {
+  const double mean[kAct] = {-0.5, 0.0}, log_std[kAct] = {-6.0, -6.0};
+  const double obs[kObs] = {0.1, 0.2, 0.3}, better[kAct] = {0.5, 0.0};
+  ccge::Rng rng(37);
+  Sample s = make_sample(rng);
+  s.oracle_action.row(0).setConstant(0.9);
+  struct Case {
+    OracleUse use;
+    bool guidance, supervision;  // what the paper's ablation says each does
+  };
+  for (const Case k :
+       {Case{OracleUse::Both, true, true}, Case{OracleUse::GuidanceOnly, true, false},
+        Case{OracleUse::SupervisionOnly, false, true}, Case{OracleUse::Off, false, false}}) {
+    const OracleUse use = k.use;
+    LearnerConfig c = ccge_config();
+    c.oracle = use;
+    auto l = std::make_unique<SmallLearner>(c);
+    make_constant_actor(l->actor_for_testing(), mean, log_std);
+    make_linear_critic(l->critic_for_testing(0), kObs + 0, 4.0, -1.0, -200.0);
+    make_linear_critic(l->critic_for_testing(1), kObs + 0, 4.0, -1.0, -200.0);
+    // The decision itself says "follow" whatever the oracle use.
+    const double a_pi[kAct] = {std::tanh(-0.5), 0.0};
+    ASSERT_TRUE(l->decide_one(obs, a_pi, better).follow_oracle);
+    const auto d = l->act(obs, better);
+    EXPECT_EQ(d.followed_oracle, k.guidance) << static_cast<int>(use);
+    EXPECT_EQ(l->stats().oracle_decisions, k.guidance ? 1u : 0u);
+    SmallLearner::ActBatch noise = SmallLearner::ActBatch::Zero();
+    l->set_fixed_noise_for_testing(&noise);
+    l->actor_gradients(s);
+    EXPECT_EQ(l->last_supervision().sum(), k.supervision ? kBatch : 0.0) << static_cast<int>(use);
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Gradients by finite differences (double, random networks, fixed noise).
 
@@ -367,6 +456,7 @@ TEST(Learner, ActorGradientThroughCriticsMatchesFiniteDifferences) {
   check_actor_gradient(OracleUse::Off, Uncertainty::Explicit);
   check_actor_gradient(OracleUse::Both, Uncertainty::Explicit);
   check_actor_gradient(OracleUse::Both, Uncertainty::Implicit);
+  check_actor_gradient(OracleUse::Both, Uncertainty::ImplicitPaper);
 }
 
 TEST(Learner, ActorGradientMixesSupervisedAndSacSamples) {
@@ -399,7 +489,8 @@ TEST(Learner, ActorGradientMixesSupervisedAndSacSamples) {
 // (softplus(raw + b_k) - y_U)^2 with y_U held at its value before the perturbation (the
 // reference's stop-gradient).
 TEST(Learner, CriticGradientMatchesFiniteDifferences) {
-  for (const Uncertainty mode : {Uncertainty::Explicit, Uncertainty::Implicit}) {
+  for (const Uncertainty mode :
+       {Uncertainty::Explicit, Uncertainty::Implicit, Uncertainty::ImplicitPaper}) {
     LearnerConfig c = ccge_config(mode);
     c.uncertainty_offset_scale = 1.0f;  // keep softplus away from its linear regime
     auto l = std::make_unique<SmallLearner>(c);
@@ -443,6 +534,146 @@ TEST(Learner, CriticGradientMatchesFiniteDifferences) {
       EXPECT_LT(err, 1e-6) << "critic " << k;
     }
   }
+}
+
+// ---------------------------------------------------------------------------------------------
+// AWAC's actor loss: V(s) = min_i Q_i(s, a_pi), A = min_i Q_i(s, a_b) - V(s) at the stored
+// action a_b, w = B softmax(A / lambda), L = mean[-w log pi(a_b|s)] + mean[alpha log pi(a_pi|s)].
+
+LearnerConfig awac_config() {
+  LearnerConfig c;
+  c.oracle = OracleUse::Off;
+  c.actor_loss = ccge::rl::ActorLoss::Awac;
+  c.seed = 41;
+  return c;
+}
+
+// log pi(a|s) of a tanh-Gaussian with the given mean and log-std, by the change of variables.
+double tanh_gaussian_log_prob(const double* a, const double* mean, const double* log_std, int n) {
+  double lp = 0;
+  for (int i = 0; i < n; ++i) {
+    const double sigma = std::exp(log_std[i]);
+    const double eps = (std::atanh(a[i]) - mean[i]) / sigma;
+    lp += -0.5 * eps * eps - log_std[i] - 0.5 * std::log(2 * M_PI) - std::log(1 - a[i] * a[i]);
+  }
+  return lp;
+}
+
+TEST(Learner, AwacWeightsAndLossHandWorked) {
+  auto l = std::make_unique<SmallLearner>(awac_config());
+  const double mean[kAct] = {0.1, 0.0}, log_std[kAct] = {-1.0, -0.5};
+  make_constant_actor(l->actor_for_testing(), mean, log_std);
+  // Q_0 = 3 a_0 - 2, Q_1 = 3 a_0 - 2.5: min_i Q_i = 3 a_0 - 2.5.
+  make_linear_critic(l->critic_for_testing(0), kObs + 0, 3.0, -2.0, 0.0);
+  make_linear_critic(l->critic_for_testing(1), kObs + 0, 3.0, -2.5, 0.0);
+  const double alpha = 0.2;
+  l->set_log_alpha(std::log(alpha));
+  SmallLearner::ActBatch noise = SmallLearner::ActBatch::Zero();  // a_pi = tanh(mean)
+  l->set_fixed_noise_for_testing(&noise);
+  ccge::Rng rng(43);
+  Sample s = make_sample(rng);
+  s.action.row(0) << 0.9, 0.15, -0.5, 1.0;  // the last at the bound: clamped before atanh
+  s.action.row(1) << 0.3, -0.7, 0.0, 0.2;
+
+  const double loss = l->actor_gradients(s);
+  const double lambda = static_cast<double>(0.3f);
+  const double limit = SmallLearner::kAwacActionLimit;
+  const double a_pi[kAct] = {std::tanh(0.1), 0.0};
+  const double v = 3 * a_pi[0] - 2.5;
+  double adv[kBatch], z = 0;
+  for (int j = 0; j < kBatch; ++j) {  // the critics see the stored action as it is
+    adv[j] = (3 * s.action(0, j) - 2.5) - v;
+    z += std::exp(adv[j] / lambda);
+  }
+  const double logp_pi = tanh_gaussian_log_prob(a_pi, mean, log_std, kAct);
+  double expected = 0;
+  for (int j = 0; j < kBatch; ++j) {
+    const double w = kBatch * std::exp(adv[j] / lambda) / z;
+    const double a_b[kAct] = {std::min(s.action(0, j), limit), s.action(1, j)};  // clamped
+    const double logp_b = tanh_gaussian_log_prob(a_b, mean, log_std, kAct);
+    EXPECT_NEAR(l->last_advantages()(j), adv[j], 1e-9) << "sample " << j;
+    EXPECT_NEAR(l->last_awac_weights()(j), w, 1e-9) << "sample " << j;
+    EXPECT_NEAR(l->last_stored_log_prob()(j), logp_b, 1e-6 * std::max(1.0, std::fabs(logp_b)));
+    expected += (-w * logp_b + alpha * logp_pi) / kBatch;
+  }
+  EXPECT_NEAR(loss, expected, 1e-6 * std::max(1.0, std::fabs(expected)));
+  EXPECT_NEAR(l->last_awac_weights().sum(), kBatch, 1e-9);
+  EXPECT_EQ(l->last_supervision().sum(), 0.0);
+  EXPECT_TRUE(std::isfinite(l->last_stored_log_prob()(3)));
+  // The best stored action (0.9 and 1.0 -> the bound) weighs most; the worst least.
+  EXPECT_GT(l->last_awac_weights()(3), l->last_awac_weights()(0));
+  EXPECT_LT(l->last_awac_weights()(2), l->last_awac_weights()(1));
+}
+
+// The gradient against finite differences of an independent evaluation of the loss (this
+// test's own tanh-Gaussian log-densities on the actor's outputs), with the weights held at
+// their values, as AWAC holds them (no gradient through the advantages).
+TEST(Learner, AwacActorGradientMatchesFiniteDifferences) {
+  auto l = std::make_unique<SmallLearner>(awac_config());
+  const double alpha = 0.3;
+  l->set_log_alpha(std::log(alpha));
+  ccge::Rng rng(47);
+  SmallLearner::ActBatch noise;
+  for (int j = 0; j < kBatch; ++j)
+    for (int i = 0; i < kAct; ++i) noise(i, j) = rng.normal();
+  l->set_fixed_noise_for_testing(&noise);
+  const Sample s = make_sample(rng);
+  const double loss = l->actor_gradients(s);
+  const SmallLearner::Row w = l->last_awac_weights();
+  EXPECT_GT(w.maxCoeff() - w.minCoeff(), 0.1);  // the weights do differ between samples
+  std::vector<double> analytic(l->actor_gradient().data(),
+                               l->actor_gradient().data() + SmallLearner::Actor::kParams);
+  auto& actor = l->actor_for_testing();
+  auto ws = std::make_unique<SmallLearner::Actor::Workspace<kBatch>>();
+  auto reference = [&] {
+    ws->input() = s.observation;
+    actor.forward(*ws);
+    double total = 0;
+    for (int j = 0; j < kBatch; ++j) {
+      double mean[kAct], log_std[kAct], a_pi[kAct], a_b[kAct];
+      for (int i = 0; i < kAct; ++i) {
+        mean[i] = ws->output()(i, j);
+        log_std[i] = std::clamp(ws->output()(kAct + i, j), -20.0, 2.0);
+        a_pi[i] = std::tanh(mean[i] + std::exp(log_std[i]) * noise(i, j));
+        a_b[i] = s.action(i, j);
+      }
+      total += (-w(j) * tanh_gaussian_log_prob(a_b, mean, log_std, kAct) +
+                alpha * tanh_gaussian_log_prob(a_pi, mean, log_std, kAct)) /
+               kBatch;
+    }
+    return total;
+  };
+  EXPECT_NEAR(reference(), loss, 1e-9 * std::max(1.0, std::fabs(loss)));
+  const double err =
+      max_rel_error(actor.data(), SmallLearner::Actor::kParams, analytic.data(), reference);
+  EXPECT_LT(err, 1e-6);
+}
+
+TEST(Learner, AwacUpdatesInFloatAndNeverSupervises) {
+  using L = ccge::rl::Learner<float, 26, 4, 32, 16, 2>;
+  LearnerConfig c = awac_config();
+  auto l = std::make_unique<L>(c);
+  L::Sample s;
+  ccge::Rng rng(53);
+  for (int j = 0; j < 16; ++j) {
+    for (int i = 0; i < 26; ++i) s.observation(i, j) = s.next_observation(i, j) = rng.normal();
+    for (int i = 0; i < 4; ++i) s.action(i, j) = s.oracle_action(i, j) = rng.uniform(-1, 1);
+    s.action(0, j) = 1.0f;  // a clipped oracle action at the bound
+    s.reward(0, j) = rng.uniform(-1.0f, 100.0f);
+    s.terminated(0, j) = s.truncated(0, j) = 0;
+  }
+  for (int i = 0; i < 20; ++i) l->update(s);
+  EXPECT_EQ(l->stats().actor_steps, 20u);
+  EXPECT_EQ(l->stats().rejected_actor_steps, 0u);
+  EXPECT_EQ(l->stats().supervised_samples, 0u);
+  EXPECT_TRUE(std::isfinite(l->stats().actor_loss));
+  // AWAC's configuration travels with the learner's state.
+  std::vector<std::uint8_t> blob(L::kStateBytes);
+  ASSERT_EQ(l->save(blob.data(), blob.size()), blob.size());
+  auto b = std::make_unique<L>();
+  ASSERT_EQ(b->load(blob.data(), blob.size()), L::LoadError::Ok);
+  EXPECT_EQ(b->config().actor_loss, ccge::rl::ActorLoss::Awac);
+  EXPECT_EQ(b->config().awac_lambda, 0.3f);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -618,10 +849,10 @@ TEST(Learner, CorruptCheckpointIsRefusedAndNothingChanges) {
   EXPECT_EQ(b->load(bad_shape.data(), bad_shape.size()), E::ShapeMismatch);
   b->save(after.data(), after.size());
   EXPECT_EQ(before, after);
-  // Another shape has another length.
+  // Another shape is refused by its shape words (before its length is looked at).
   using Other = ccge::rl::Learner<double, kObs, kAct, kHid + 1, kBatch, 2>;
   auto o = std::make_unique<Other>();
-  EXPECT_EQ(o->load(blob.data(), blob.size()), Other::LoadError::WrongLength);
+  EXPECT_EQ(o->load(blob.data(), blob.size()), Other::LoadError::ShapeMismatch);
 }
 
 TEST(Learner, NonFiniteParameterInCheckpointIsRefused) {

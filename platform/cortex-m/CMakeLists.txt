@@ -69,3 +69,5 @@ endfunction()
 
 # Firmware tests; the core tests are added to tests/CMakeLists.txt as well.
 add_subdirectory(tests)
+# The SITL images (the learner in the loop with the host's simulator) and their tests.
+add_subdirectory(sitl)

@@ -69,9 +69,9 @@ file(COPY_FILE ${CMAKE_CURRENT_BINARY_DIR}/sized/sized_table.inc.new
 add_executable(ccge src/main.cpp src/demo.cpp src/fly.cpp src/evaluate.cpp src/episodes.cpp
   src/train.cpp src/training_run.cpp src/run_files.cpp src/run_settings.cpp src/checkpoint.cpp
   src/console.cpp src/field_options.cpp src/signals.cpp src/sized_registry.cpp
-  ${_sized_sources})
+  src/sitl/sitl_run.cpp ${_sized_sources})
 target_include_directories(ccge PRIVATE src ${CMAKE_CURRENT_BINARY_DIR}/sized)
-target_link_libraries(ccge PRIVATE ccge::host ccge::host_runtime ccge::sim CLI11::CLI11
+target_link_libraries(ccge PRIVATE ccge::host ccge::host_runtime ccge::sim ccge_sitl CLI11::CLI11
   nlohmann_json::nlohmann_json)
 ccge_target_warnings(ccge)
 # How many of the next targets the Waypoints learner observes (zero-padded once fewer remain):
@@ -263,17 +263,14 @@ if(CCGE_SYSTEM_PYTHON)
 endif()
 
 # --- SITL: the host's end of the link to the learning firmware (src/sitl/) ------------------
-# SitlTarget (QEMU, the UART socket, the protocol client) and sitl_run, which flies QuadX-Hover
-# against the image. The smoke test needs the image: the host build makes it from this source
+# SitlTarget (QEMU, the UART socket, the protocol client), which `ccge sitl` (sitl_run.cpp, in
+# the ccge target above) uses to fly QuadX-Hover against the image. The smoke test needs the image: the host build makes it from this source
 # tree with the Cortex-M7 toolchain (CCGE_SITL_BUILD_FIRMWARE, off in sanitizer builds), or
 # CCGE_SITL_FIRMWARE names one; without either the test reports itself skipped.
 add_library(ccge_sitl STATIC src/sitl/sitl_target.cpp)
 target_include_directories(ccge_sitl PUBLIC src/sitl)
 target_link_libraries(ccge_sitl PUBLIC ccge::core)
 ccge_target_warnings(ccge_sitl)
-add_executable(sitl_run src/sitl/sitl_run.cpp)
-target_link_libraries(sitl_run PRIVATE ccge_sitl ccge::sim CLI11::CLI11)
-ccge_target_warnings(sitl_run)
 
 find_program(CCGE_ARM_CXX arm-none-eabi-g++)
 if(CCGE_SANITIZE OR NOT CCGE_ARM_CXX)
@@ -305,16 +302,16 @@ else()
 endif()
 # A few hundred steps with updates and two evaluations over the real UART link: protocol
 # counters, zero heap requests, finite statistics, and the fetched policy's actions against the
-# target's (1e-4 relative); sitl_run exits non-zero on any failed check.
+# target's (1e-4 relative); `ccge sitl` exits non-zero on any failed check.
 # The smoke run also sends garbage and three damaged Steps first (counted by kind, none acted
 # on); sitl_host_gone goes silent after 40 steps and requires the target's host-gone exit (20).
 add_test(NAME sitl_smoke
-  COMMAND sitl_run --firmware ${_sitl_image} --skip-if-missing --steps 300 --eval-every 150
+  COMMAND ccge sitl --firmware ${_sitl_image} --skip-if-missing --steps 300 --eval-every 150
           --eval-episodes 2 --learning-starts 100 --seed 1 --timeout 120 --inject-bad-frames
           --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-smoke)
 add_test(NAME sitl_host_gone
-  COMMAND sitl_run --firmware ${_sitl_image} --skip-if-missing --steps 40 --eval-every 0
+  COMMAND ccge sitl --firmware ${_sitl_image} --skip-if-missing --steps 40 --eval-every 0
           --learning-starts 100 --abandon --target-timeout 3 --timeout 60
           --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-host-gone)
 set_tests_properties(sitl_smoke sitl_host_gone PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900
-  LABELS sitl PASS_REGULAR_EXPRESSION "sitl_run: PASS" SKIP_REGULAR_EXPRESSION "sitl_run: SKIPPED")
+  LABELS sitl PASS_REGULAR_EXPRESSION "ccge sitl: PASS" SKIP_REGULAR_EXPRESSION "ccge sitl: SKIPPED")

@@ -3,9 +3,10 @@ ends exactly where an uninterrupted run ends, with no temporary file left behind
 
     python3 kill_resume.py <ccge> <work dir> [kills] [seed]
 
-The reference trains Pendulum (SAC, 64/64) for 6000 steps with a checkpoint (replay store
+The reference trains Pendulum (SAC, 64/64) for 10000 steps with a checkpoint (replay store
 included) at every episode end. The killed run is the same command; it is killed at least
-`kills` times (default 20): every other kill at a random moment (seeded), the rest while a
+`kills` times (default 20): every other kill at a random moment (seeded: 2-8% of the
+reference's wall time after the session starts), the rest while a
 checkpoint is being written (the moment its temporary file appears). After a kill the run is
 resumed from its checkpoint (a run killed before its first checkpoint starts again with
 --overwrite). policy.bin, best_policy.bin, episodes.csv and eval.csv (timings aside) must equal
@@ -23,6 +24,9 @@ import subprocess
 import sys
 import time
 
+# Long enough that the kills below fit before the run ends at any machine speed: the random
+# moments are fractions of the uninterrupted run's wall time.
+STEPS = "10000"
 TIMINGS = {"steps_per_second", "train_time_s", "wall_time_s"}
 
 
@@ -32,7 +36,7 @@ def fail(why):
 
 
 def train_cmd(ccge, out):
-    return [ccge, "train", "--task", "pendulum", "--algo", "sac", "--steps", "6000",
+    return [ccge, "train", "--task", "pendulum", "--algo", "sac", "--steps", STEPS,
             "--eval-every", "1000", "--eval-episodes", "2", "--checkpoint-every", "200",
             "--final-episodes", "0", "--learning-starts", "500", "--out", out]
 
@@ -53,7 +57,9 @@ def main():
     shutil.rmtree(work, ignore_errors=True)
     os.makedirs(work)
     ref, d = os.path.join(work, "reference"), os.path.join(work, "killed")
+    t0 = time.monotonic()
     r = subprocess.run(train_cmd(ccge, ref), capture_output=True, text=True)
+    reference_s = time.monotonic() - t0
     if r.returncode != 0:
         fail(f"the reference run failed ({r.returncode}):\n{r.stdout}\n{r.stderr}")
 
@@ -74,7 +80,7 @@ def main():
                     deadline = None
                 during = deadline is not None and p.poll() is None
             else:
-                time.sleep(rng.uniform(0.2, 1.5))
+                time.sleep(rng.uniform(0.02, 0.08) * reference_s)
                 during = False
             if p.poll() is None:
                 p.send_signal(signal.SIGKILL)
@@ -87,7 +93,7 @@ def main():
                 fail(f"session {sessions} exited {p.returncode}:\n{err.decode()}")
             break
         if os.path.exists(os.path.join(d, "checkpoint.bin")):
-            cmd = [ccge, "train", "--resume", d, "--steps", "6000"]
+            cmd = [ccge, "train", "--resume", d, "--steps", STEPS]
         else:  # killed before the first checkpoint: start again
             cmd = train_cmd(ccge, d) + ["--overwrite"]
     if kills < kills_wanted:

@@ -51,12 +51,16 @@ constexpr std::size_t kPositionBytes = 8 + 8 + 8 + 8 + 8 + 4;
 }  // namespace
 
 std::vector<std::uint8_t> encode_run(const RunSettings& settings, const RunState& state) {
+  // Version 4 only where its record is needed: a run without --bootstrap-oracle keeps the
+  // version-3 layout.
+  const bool oracle_record = settings.bootstrap_oracle;
   const std::size_t size = 4 + 4 + fields_bytes<RunSettings>() + kPositionBytes + 4 + 4 +
                            state.rows.size() * kRowColumns * 8 + 8 + 8 + 4 +
-                           state.best_policy.size();
+                           state.best_policy.size() +
+                           (oracle_record ? 8 + 4 + state.oracle_policy.size() : 0);
   std::vector<std::uint8_t> out(size);
   ByteWriter w(out.data(), out.size());
-  w.put(kRunStateVersion);
+  w.put(oracle_record ? kRunStateVersion : std::uint32_t{3});
   w.put(static_cast<std::uint32_t>(field_count<RunSettings>()));
   put_fields(w, settings);
   for_each_position(state, [&w](const auto& v) { w.put(v); });
@@ -67,6 +71,12 @@ std::vector<std::uint8_t> encode_run(const RunSettings& settings, const RunState
   w.put(state.best_step);
   w.put(static_cast<std::uint32_t>(state.best_policy.size()));
   if (!state.best_policy.empty()) w.put_bytes(state.best_policy.data(), state.best_policy.size());
+  if (oracle_record) {
+    w.put(state.oracle_step);
+    w.put(static_cast<std::uint32_t>(state.oracle_policy.size()));
+    if (!state.oracle_policy.empty())
+      w.put_bytes(state.oracle_policy.data(), state.oracle_policy.size());
+  }
   return out;
 }
 
@@ -119,7 +129,8 @@ std::string decode_run(const std::uint8_t* data, std::size_t size, RunSettings& 
   r.get(st.best_tracked_from_step);
   r.get(st.best_step);
   r.get(best_bytes);
-  if (r.remaining() != best_bytes) return "run state length does not match its best policy";
+  if (version < 4 ? r.remaining() != best_bytes : r.remaining() < std::size_t{best_bytes} + 8 + 4)
+    return "run state length does not match its best policy";
   if (st.best_tracked_from_step < 0 || (st.best_step < 0) != (best_bytes == 0))
     return "run state holds an invalid best policy record";
   if (st.best_step >= 0) {
@@ -131,6 +142,21 @@ std::string decode_run(const std::uint8_t* data, std::size_t size, RunSettings& 
     if (!names_a_row) return "run state's best policy names no evaluation it holds";
     st.best_policy.resize(best_bytes);
     r.get_bytes(st.best_policy.data(), best_bytes);
+  }
+  if (version < 4) return {};  // before the bootstrapped oracle: the task's oracle acts
+  std::uint32_t oracle_bytes = 0;
+  r.get(st.oracle_step);
+  r.get(oracle_bytes);
+  if (r.remaining() != oracle_bytes) return "run state length does not match its oracle policy";
+  if ((st.oracle_step < 0) != (oracle_bytes == 0) || !s.bootstrap_oracle)
+    return "run state holds an invalid bootstrapped-oracle record";
+  if (st.oracle_step >= 0) {
+    const bool names_a_row = std::any_of(st.rows.begin(), st.rows.end(), [&](const EvalRow& row) {
+      return static_cast<std::int64_t>(row.step) == st.oracle_step;
+    });
+    if (!names_a_row) return "run state's oracle policy names no evaluation it holds";
+    st.oracle_policy.resize(oracle_bytes);
+    r.get_bytes(st.oracle_policy.data(), oracle_bytes);
   }
   return {};
 }
@@ -192,7 +218,7 @@ std::string parse_checkpoint(const std::vector<std::uint8_t>& file, CheckpointVi
   Descriptor& d = v.descriptor;
   std::uint8_t b[4];
   r.get_bytes(b, 4);
-  if (b[0] > 2 || b[1] > 1 || b[2] > 3 || b[3] > 1) return "descriptor holds unknown values";
+  if (b[0] > 2 || b[1] > 3 || b[2] > 3 || b[3] > 2) return "descriptor holds unknown values";
   d.task = static_cast<TaskId>(b[0]);
   d.algo = static_cast<Algo>(b[1]);
   d.oracle_use = static_cast<rl::OracleUse>(b[2]);
@@ -205,7 +231,8 @@ std::string parse_checkpoint(const std::vector<std::uint8_t>& file, CheckpointVi
   d.with_replay = with_replay != 0;
   r.get(d.env_steps);
   r.get(d.episodes);
-  if ((d.algo == Algo::Sac) != (d.oracle_use == rl::OracleUse::Off))
+  // Only CCGE's learner uses the oracle (the baselines' roll-ins are the loop's).
+  if ((d.algo == Algo::Ccge) != (d.oracle_use != rl::OracleUse::Off))
     return "descriptor is inconsistent (algorithm and oracle use)";
 
   // Three length-prefixed blobs that exactly fill the file before the CRC.

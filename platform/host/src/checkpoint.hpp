@@ -12,16 +12,19 @@
 //   run state                        u64 length + encode_run() bytes (below)
 //   CRC-32 of everything before      u32
 //
-// Run state (version 3): version u32; the run's settings as u32 field count + RunSettings'
+// Run state (version 4): version u32; the run's settings as u32 field count + RunSettings'
 // fields in for_each_field order (run_settings.hpp; a state written before a field existed
 // holds fewer, and the rest keep their defaults); where the run is (next evaluation and
 // checkpoint step i64, episodes logged u64, train and wall time f64, sessions u32); the
 // evaluation rows as u32 rows, u32 columns, then each row's values in EvalRow's field order;
 // then the best evaluation's policy: the step evaluations were considered from i64, its step
-// i64 (-1: none), u32 length + ccge::nn::save() bytes of the actor (best_policy.bin).
-// Versions 1 and 2 (still read) stored the first 15 settings fields and 28 columns without
-// counts; version 1 has no best policy (best_tracked_from_step then comes back as -1, and the
-// session tracks the best from the checkpoint's step on).
+// i64 (-1: none), u32 length + ccge::nn::save() bytes of the actor (best_policy.bin); then the
+// bootstrapped oracle (--bootstrap-oracle): the step of the evaluation it was adopted at i64
+// (-1: the task's oracle), u32 length + the actor's ccge::nn::save() bytes. A run without
+// --bootstrap-oracle is written as version 3 (the same without that record). Versions 1 and 2
+// (still read) stored the first 15 settings fields and 28 columns without counts; version 1
+// has no best policy (best_tracked_from_step then comes back as -1, and the session tracks the
+// best from the checkpoint's step on).
 #pragma once
 
 #include <cstddef>
@@ -36,7 +39,7 @@ namespace ccge::host::train {
 
 inline constexpr char kCheckpointMagic[8] = {'C', 'C', 'G', 'E', '-', 'C', 'K', 'P'};
 inline constexpr std::uint32_t kCheckpointVersion = 1;
-inline constexpr std::uint32_t kRunStateVersion = 3;
+inline constexpr std::uint32_t kRunStateVersion = 4;
 inline constexpr std::size_t kDescriptorBytes = 4 + 6 * 4 + 4 + 2 * 8;
 // The largest checkpoint this ccge could write (a 256-wide learner with a full 500k store and
 // a long run's evaluations): files larger than this are refused before they are read.

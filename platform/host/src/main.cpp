@@ -8,6 +8,7 @@
 #include "evaluate.hpp"
 #include "field_options.hpp"
 #include "fly.hpp"
+#include "sitl/sitl_command.hpp"
 #include "train.hpp"
 
 int main(int argc, char** argv) {
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
   CLI::App* train_cmd = ccge::host::add_train_command(app);
   CLI::App* export_cmd = ccge::host::add_export_command(app);
   CLI::App* eval_cmd = ccge::host::add_eval_command(app);
+  CLI::App* sitl_cmd = ccge::host::add_sitl_command(app);
 
   CLI11_PARSE(app, argc, argv);
   if (demo_cmd->parsed()) return ccge::host::run_demo(demo);
@@ -49,5 +51,6 @@ int main(int argc, char** argv) {
   if (train_cmd->parsed()) return ccge::host::run_train(*train_cmd);
   if (export_cmd->parsed()) return ccge::host::run_export(*export_cmd);
   if (eval_cmd->parsed()) return ccge::host::run_eval(*eval_cmd);
+  if (sitl_cmd->parsed()) return ccge::host::run_sitl();
   return 0;
 }

@@ -16,7 +16,10 @@ bool parse_task(const std::string& name, TaskId& task) noexcept {
   return false;
 }
 
-const char* algo_name(Algo algo) noexcept { return algo == Algo::Sac ? "sac" : "ccge"; }
+const char* algo_name(Algo algo) noexcept {
+  const auto i = static_cast<std::size_t>(algo);
+  return i < std::size(kAlgoNames) ? kAlgoNames[i] : "unknown";
+}
 
 const char* oracle_use_name(rl::OracleUse use) noexcept {
   const auto i = static_cast<std::size_t>(use);

@@ -17,8 +17,18 @@ namespace ccge::host::train {
 
 enum class TaskId : std::uint8_t { Waypoints = 0, Hover = 1, Pendulum = 2 };
 inline constexpr const char* kTaskNames[] = {"waypoints", "hover", "pendulum"};
-enum class Algo : std::uint8_t { Ccge = 0, Sac = 1 };
-inline constexpr const char* kAlgoNames[] = {"ccge", "sac"};
+// ccge: CCGE (oracle-guided, LearnerConfig::oracle says how); sac: SAC-v2, no oracle; jsrl:
+// JSRL-random (the oracle's roll-in, SAC's learning); awac: AWAC (the oracle's demonstrations,
+// the advantage-weighted actor loss). The baselines share SAC's networks, critic step, replay
+// and evaluation (docs/algorithm.md).
+enum class Algo : std::uint8_t { Ccge = 0, Sac = 1, Jsrl = 2, Awac = 3 };
+inline constexpr const char* kAlgoNames[] = {"ccge", "sac", "jsrl", "awac"};
+constexpr bool algo_uses_oracle(Algo a) noexcept { return a != Algo::Sac; }
+constexpr rl::RollIn roll_in_of(Algo a) noexcept {
+  return a == Algo::Jsrl   ? rl::RollIn::JumpStart
+         : a == Algo::Awac ? rl::RollIn::Demonstrations
+                           : rl::RollIn::None;
+}
 
 const char* task_name(TaskId task) noexcept;
 bool parse_task(const std::string& name, TaskId& task) noexcept;
@@ -39,6 +49,9 @@ struct RunSettings {
   bool replay_in_checkpoint = true;
   rl::TrainingConfig training{};
   std::int32_t final_episodes = 100;  // the final policy against the oracle at the end (0: no)
+  rl::ScheduleConfig schedule{};  // the replay policy and the baselines' settings (roll_in: algo)
+  bool bootstrap_oracle = false;  // the learner's policy becomes the oracle when it beats it
+  bool dense_reward = false;      // Waypoints trains on the dense reward (evaluation stays sparse)
 };
 
 // The fields of RunSettings in checkpoint order (then TrainingConfig's): only ever appended.
@@ -49,8 +62,10 @@ constexpr void for_each_field(S& s, F&& f) {
   using I64 = FieldRef<S, std::int64_t>;
   constexpr std::int64_t kMaxSteps = 1000000000000;
   f(Choice<FieldRef<S, TaskId>>{"task", "the task to learn", s.task, kTaskNames, 3});
-  f(Choice<FieldRef<S, Algo>>{"algo", "ccge (oracle-guided) or sac (no oracle)", s.algo, kAlgoNames,
-                              2});
+  f(Choice<FieldRef<S, Algo>>{"algo",
+                              "ccge (oracle-guided), sac (no oracle), jsrl (JSRL-random: the "
+                              "oracle's roll-in) or awac (the oracle's demonstrations)",
+                              s.algo, kAlgoNames, 4});
   f(Number<I32>{"hidden", "hidden width of the actor and the critics", s.hidden, 1, 4096});
   f(Number<I32>{"batch", "batch size of an update", s.batch, 1, 65536});
   f(Seed<FieldRef<S, std::uint64_t>>{
@@ -71,6 +86,15 @@ constexpr void for_each_field(S& s, F&& f) {
                 "at the end, the final policy (and the best, on other episodes) against the "
                 "task's oracle on this many evaluation episodes (0: none)",
                 s.final_episodes, 0, 100000});
+  for_each_field(s.schedule, f);
+  f(Flag<FieldRef<S, bool>>{"bootstrap_oracle",
+                            "the oracle becomes the learner's deterministic policy (frozen) "
+                            "whenever an evaluation of it beats the oracle's on the same episodes",
+                            s.bootstrap_oracle});
+  f(Flag<FieldRef<S, bool>>{"dense_reward",
+                            "waypoints: train on the dense reward (progress and proximity terms); "
+                            "evaluations stay on the sparse one and count targets",
+                            s.dense_reward});
 }
 
 // Per-task defaults: the values a task uses for a field unless the flag is given. The field's
@@ -157,6 +181,11 @@ struct RunState {
   std::int64_t best_tracked_from_step = 0;
   std::int64_t best_step = -1;
   std::vector<std::uint8_t> best_policy;
+  // --bootstrap-oracle: the actor the loop's oracle is (the bytes of a policy.bin), adopted at
+  // the evaluation of oracle_step (its row is the oracle's level); -1 and no bytes while the
+  // task's own oracle acts.
+  std::int64_t oracle_step = -1;
+  std::vector<std::uint8_t> oracle_policy;
 };
 
 // The row that ranks best among the rows at or after from_step: most targets (then the highest

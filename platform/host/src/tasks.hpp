@@ -45,9 +45,16 @@ struct WaypointsTask {
   static constexpr bool kHasOracle = true;
   using Env = sim::QuadXWaypoints<kWaypointsObservedTargets>;
   using Oracle = QuadXTaskOracle;
-  static sim::QuadXWaypointsConfig config() { return {}; }
+  // The sparse reward unless asked (`ccge train --dense-reward`: training episodes only).
+  static sim::QuadXWaypointsConfig config(bool dense_reward = false) {
+    sim::QuadXWaypointsConfig c;
+    c.sparse_reward = !dense_reward;
+    return c;
+  }
   static const char* validate() { return sim::validate(config()); }
-  static std::unique_ptr<Env> make_env() { return std::make_unique<Env>(config()); }
+  static std::unique_ptr<Env> make_env(bool dense_reward = false) {
+    return std::make_unique<Env>(config(dense_reward));
+  }
   static std::unique_ptr<Oracle> make_oracle(bool enabled) {
     return std::make_unique<Oracle>(1.0f / 30.0f, control::QuadXOracleGains{}, enabled);
   }

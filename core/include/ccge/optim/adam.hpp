@@ -13,6 +13,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <type_traits>
 
 #if defined(__AVX512F__)
@@ -156,6 +157,13 @@ class Adam {
                     r.get_bytes(m_, sizeof(m_)) && r.get_bytes(v_, sizeof(v_)) &&
                     r.get_bytes(v_max_, sizeof(v_max_));
     return ok;
+  }
+  // Whether load() takes the kStateBytes at `state` (written by the same AMSGrad variant):
+  // for a caller that validates a whole blob before it loads anything.
+  static bool loadable(const std::uint8_t* state) noexcept {
+    std::uint32_t ams = 0;
+    std::memcpy(&ams, state + 2 * sizeof(std::uint32_t), sizeof ams);
+    return ams == std::uint32_t{AmsGrad};
   }
 
  private:

@@ -66,10 +66,11 @@ struct GuardSettings {
   Uncertainty uncertainty = Uncertainty::Explicit;  // as the critics were trained
   int hold_steps = 0;  // further steps the oracle keeps control after taking it
 
-  constexpr const char* error() const noexcept { return first_invalid_field(*this); }
+  constexpr const char* error() const noexcept;
 };
 
-inline constexpr const char* kGuardUncertaintyNames[] = {"explicit", "implicit"};
+// As LearnerConfig's (learner.hpp): explicit, implicit, implicit-paper.
+inline constexpr const char* kGuardUncertaintyNames[] = {"explicit", "implicit", "implicit-paper"};
 
 template <typename S, typename F>
 requires std::is_same_v<std::remove_const_t<S>, GuardSettings>
@@ -81,11 +82,15 @@ constexpr void for_each_field(S& s, F&& f) {
                  true, true});
   f(Choice<FieldRef<S, Uncertainty>>{"uncertainty",
                                      "the critics' uncertainty estimate (as trained)",
-                                     s.uncertainty, kGuardUncertaintyNames, 2});
+                                     s.uncertainty, kGuardUncertaintyNames, 3});
   f(Number<FieldRef<S, int>>{"hold_steps",
                              "steps the oracle keeps control after taking it, at least",
                              s.hold_steps, 0, 1000000});
 }
+
+// Defined after the field list: clang instantiates the constexpr first_invalid_field at
+// its first use, where the list must already be declared.
+constexpr const char* GuardSettings::error() const noexcept { return first_invalid_field(*this); }
 
 enum class Pilot : std::uint8_t { Policy, Oracle };
 

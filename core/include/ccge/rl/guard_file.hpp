@@ -2,12 +2,12 @@
 //
 // Layout (little-endian; u32 unless said):
 //   "CCGE-GRD" (8 bytes), format version, scalar size in bytes, observation size, action
-//   size, hidden width, critics, task tag, uncertainty estimate (0 explicit, 1 implicit),
-//   training lambda (f32), training q_epsilon (f32), number of parameters P, CRC-32 of the
-//   payload, CRC-32 of all preceding header bytes  (60 bytes);
-//   payload: P scalars: the actor's parameters, then each critic's, in PyTorch's order (per
-//   layer the weight matrix row-major, out x in, then the bias; no padding: nn/serialize.hpp's
-//   order), then the critics' uncertainty offsets.
+//   size, hidden width, critics, task tag, uncertainty estimate (0 explicit, 1 implicit, 2
+//   implicit-paper), training lambda (f32), training q_epsilon (f32), number of parameters P,
+//   CRC-32 of the payload, CRC-32 of all preceding header bytes  (60 bytes); payload: P scalars:
+//   the actor's parameters, then each critic's, in PyTorch's order (per layer the weight matrix
+//   row-major, out x in, then the bias; no padding: nn/serialize.hpp's order), then the critics'
+//   uncertainty offsets.
 //
 // The task tag is the caller's name for the task the guard was trained on (the host tool's
 // list; 0 when it has none): two tasks may have the same shapes (QuadX-Hover and Waypoints
@@ -123,7 +123,7 @@ constexpr std::uint32_t guard_shape_word(int i) noexcept {
 
 // The ranges load accepts (InvalidField otherwise).
 constexpr bool guard_info_valid(const GuardFileInfo& i) noexcept {
-  return static_cast<std::uint32_t>(i.uncertainty) <= 1 &&
+  return static_cast<std::uint32_t>(i.uncertainty) <= 2 &&
          (i.training_lambda >= 0.0f && i.training_lambda < 1e6f) &&
          (i.training_q_epsilon > 0.0f && i.training_q_epsilon < 1e6f);
 }
@@ -201,7 +201,7 @@ GuardFileError check_guard_file(const std::uint8_t* in, std::size_t size,
   r.get(read.training_q_epsilon);
   r.get(params);
   r.get(payload_crc);
-  if (uncertainty > 1) return GuardFileError::InvalidField;
+  if (uncertainty > 2) return GuardFileError::InvalidField;
   read.uncertainty = static_cast<Uncertainty>(uncertainty);
   if (!detail::guard_info_valid(read)) return GuardFileError::InvalidField;
   if (params != guard_file_parameters<Policy>()) return GuardFileError::ShapeMismatch;

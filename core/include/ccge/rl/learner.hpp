@@ -18,8 +18,11 @@
 //                L_U = sum_i mean_b (U_i - y_U)^2;  one step on L_Q + L_U; Polyak targets.
 //   actor step   a ~ pi(.|s) reparameterised; sup_b = CCGE decision on (a, a_o) (guidance.hpp)
 //                L_pi = mean[(1 - sup) (-min_i Q_i(s,a))] + mean[sup |a - a_o|^2]
-//                       + mean[alpha log pi(a|s)]                                   (eqs. 2, 10,
-//                       13)
+//                       + mean[alpha log pi(a|s)]                        (eqs. 2, 10, 13)
+//                or, with actor_loss awac (AWAC, Nair et al. 2020), for the stored action a_b:
+//                V(s) = min_i Q_i(s,a), A = min_i Q_i(s,a_b) - V(s),
+//                w = B softmax_batch(A / awac_lambda) (held fixed),
+//                L_pi = mean[-w log pi(a_b|s)] + mean[alpha log pi(a|s)]
 //   alpha step   L_alpha = -log_alpha mean(log pi(a|s) + target_entropy)
 // A step whose loss or gradient is non-finite is skipped (nothing written) and counted.
 //
@@ -65,6 +68,11 @@ constexpr bool uses_supervision(OracleUse u) noexcept {
   return u == OracleUse::Both || u == OracleUse::SupervisionOnly;
 }
 
+// The actor's loss. Sac: SAC's reparameterised loss, with CCGE's per-sample supervision where
+// the oracle use has it (eqs. 2, 10, 13). Awac: AWAC's advantage-weighted log-likelihood of
+// the stored actions (docs/algorithm.md, "AWAC"); the critic step is SAC's for both.
+enum class ActorLoss : std::uint8_t { Sac, Awac };
+
 // Run-time hyper-parameters (defaults: the reference code's QuadX values), listed once by
 // for_each_field below. Checked by error() at start-up: a learner constructed with an invalid
 // configuration refuses to update or act on anything but the oracle, and says which field.
@@ -86,13 +94,16 @@ struct LearnerConfig {
   float q_epsilon = 1e-3f;                  // k = improvement / max(|Q|, q_epsilon)
   float uncertainty_offset_scale = 100.0f;  // b_i = scale * U(0, 1), fixed per critic
   std::uint64_t seed = 1;
+  ActorLoss actor_loss = ActorLoss::Sac;
+  float awac_lambda = 0.3f;  // AWAC's Lagrangian multiplier: the weights are softmax(A / lambda)
 
   // The name of the first field outside its range (for_each_field gives the ranges), or null.
-  constexpr const char* error() const noexcept { return first_invalid_field(*this); }
+  constexpr const char* error() const noexcept;
 };
 
 inline constexpr const char* kOracleUseNames[] = {"off", "both", "guidance", "supervision"};
-inline constexpr const char* kUncertaintyNames[] = {"explicit", "implicit"};
+inline constexpr const char* kUncertaintyNames[] = {"explicit", "implicit", "implicit-paper"};
+inline constexpr const char* kActorLossNames[] = {"sac", "awac"};
 
 // The fields of LearnerConfig in checkpoint order. Checkpoints store the values in this order,
 // so a new field goes at the end, with a default that behaves as the learner did without it
@@ -128,10 +139,23 @@ constexpr void for_each_field(C& c, F&& f) {
                             c.target_entropy_is_default});
   f(Choice<FieldRef<C, OracleUse>>{"oracle_use", "how the oracle takes part", c.oracle,
                                    kOracleUseNames, 4});
-  f(Choice<FieldRef<C, Uncertainty>>{"uncertainty", "the critic's uncertainty estimate",
-                                     c.uncertainty, kUncertaintyNames, 2});
+  f(Choice<FieldRef<C, Uncertainty>>{
+      "uncertainty",
+      "the critic's uncertainty estimate: explicit (learned head), implicit (ensemble, max Q_o - "
+      "min Q_pi) or implicit-paper (ensemble variance and min Q, the paper's section 4.3.1)",
+      c.uncertainty, kUncertaintyNames, 3});
   f(Seed<FieldRef<C, std::uint64_t>>{"seed", "seed of the learner's networks and samples", c.seed});
+  f(Choice<FieldRef<C, ActorLoss>>{"actor_loss",
+                                   "the actor's loss: sac (with CCGE's supervision) or awac",
+                                   c.actor_loss, kActorLossNames, 2});
+  f(Number<Real>{"awac_lambda",
+                 "AWAC: Lagrangian multiplier, the actor's weights are softmax(advantage / lambda)",
+                 c.awac_lambda, 0.0f, 1e6f, true, true});
 }
+
+// Defined after the field list: clang instantiates the constexpr first_invalid_field at
+// its first use, where the list must already be declared.
+constexpr const char* LearnerConfig::error() const noexcept { return first_invalid_field(*this); }
 
 // What the learner has seen and done. Counters only grow (they survive checkpoints); the
 // loss fields describe the most recent applied update.
@@ -143,7 +167,7 @@ struct LearnerStats {
   std::uint64_t rejected_actor_steps = 0;
   std::uint64_t rejected_alpha_steps = 0;
   std::uint64_t rejected_observations = 0;  // act() calls with a non-finite observation
-  std::uint64_t decisions = 0;              // act() calls at training
+  std::uint64_t decisions = 0;              // act() calls at training, and the loop's roll-in steps
   std::uint64_t oracle_decisions = 0;       // ... of which executed the oracle's action
   std::uint64_t supervised_samples = 0;     // actor-loss samples that used the supervised loss
   std::uint64_t actor_samples = 0;          // all actor-loss samples
@@ -292,6 +316,15 @@ class Learner {
     return d;
   }
 
+  // A training step in which the loop's roll-in executed the oracle's action without asking
+  // the policy (JSRL's guide steps, AWAC's demonstrations: training.hpp): counted as a
+  // decision that executed the oracle's, so the guidance ratio is the share of steps the
+  // oracle flew. Draws nothing.
+  void count_roll_in_step() noexcept {
+    ++stats_.decisions;
+    ++stats_.oracle_decisions;
+  }
+
   // Evaluation: the deterministic policy tanh(mean), never the oracle.
   // (policy.hpp's deterministic_action: what an exported policy executes.)
   Action act_deterministic(const T* observation) noexcept {
@@ -407,6 +440,10 @@ class Learner {
     const T a = alpha();
     const T inv_b = T(1) / static_cast<T>(Batch);
     const T loss = actor_loss_pieces(b, a);
+    if (config_.actor_loss == ActorLoss::Awac) {
+      awac_backward(a);
+      return loss;
+    }
 
     // Backward: critics (frozen, input gradient only), the squashed Gaussian, the actor.
     d_action_ = T(2) * inv_b * (head_.action - b.oracle_action) * sup_.asDiagonal();
@@ -464,6 +501,13 @@ class Learner {
   // The actor loss of the last actor_loss_pieces() call (for tests).
   T last_actor_loss() const noexcept { return last_actor_loss_; }
   const Row& last_supervision() const noexcept { return sup_; }
+  // AWAC's pieces of the last actor batch: A(s, a_b), the weights w, log pi(a_b|s).
+  const Row& last_advantages() const noexcept { return advantage_; }
+  const Row& last_awac_weights() const noexcept { return awac_weight_; }
+  const Row& last_stored_log_prob() const noexcept { return stored_log_prob_; }
+  // Stored actions are clamped to +-kAwacActionLimit before atanh (a tanh policy never
+  // reaches +-1 exactly; a clipped oracle action may).
+  static constexpr T kAwacActionLimit = T(1) - T(1e-6);
 
   // Forward half of the actor step: samples a, evaluates the critics at (s, a) and (s, a_o),
   // decides supervision per sample and returns the actor loss. Leaves every cache the backward
@@ -475,6 +519,7 @@ class Learner {
     draw_noise();
     head_.forward(actor_ws_.output().template topRows<ActSize>(),
                   actor_ws_.output().template bottomRows<ActSize>(), noise_);
+    if (config_.actor_loss == ActorLoss::Awac) return awac_loss_pieces(b, a);
 
     const bool supervise = uses_supervision(config_.oracle);
     const bool explicit_u = config_.uncertainty == Uncertainty::Explicit;
@@ -581,7 +626,7 @@ class Learner {
     BadMagic,     // not a learner checkpoint
     UnsupportedVersion,
     ShapeMismatch,  // scalar, sizes or ensemble differ
-    Corrupt,        // checksum mismatch
+    Corrupt,        // checksum mismatch, or a random stream no learner reaches
     NonFinite,      // a NaN or infinity among parameters, offsets or log alpha
     InvalidConfig,  // the stored configuration does not validate
   };
@@ -592,7 +637,7 @@ class Learner {
       case LoadError::BadMagic: return "not a ccge learner state (bad magic)";
       case LoadError::UnsupportedVersion: return "unsupported learner state version";
       case LoadError::ShapeMismatch: return "learner shape differs (scalar, sizes or critics)";
-      case LoadError::Corrupt: return "corrupt (checksum mismatch)";
+      case LoadError::Corrupt: return "corrupt (checksum mismatch, or an impossible random state)";
       case LoadError::NonFinite: return "non-finite value in parameters";
       case LoadError::InvalidConfig: return "stored configuration is invalid";
     }
@@ -660,6 +705,16 @@ class Learner {
       std::memcpy(&v, data + off, sizeof(T));
       if (!std::isfinite(v)) return LoadError::NonFinite;
     }
+    // Every optimizer state must be one its load() takes (the same AMSGrad variant).
+    const std::uint8_t* opt = data + params_at + kParameterBytes;
+    bool optimizers_ok = ActorOptimizer::loadable(opt);
+    opt += ActorOptimizer::kStateBytes;
+    for (int c = 0; c < Critics; ++c, opt += CriticOptimizer::kStateBytes)
+      optimizers_ok = optimizers_ok && CriticOptimizer::loadable(opt);
+    if (!optimizers_ok || !AlphaOptimizer::loadable(opt)) return LoadError::ShapeMismatch;
+    Rng::State stored_rng;
+    std::memcpy(&stored_rng, opt + AlphaOptimizer::kStateBytes, sizeof stored_rng);
+    if (!Rng::reachable(stored_rng)) return LoadError::Corrupt;
     LearnerConfig stored;
     const std::size_t config_bytes = fields_bytes<LearnerConfig>(static_cast<int>(fields));
     ByteReader config_reader(data + size - sizeof(std::uint32_t) - config_bytes, config_bytes);
@@ -687,6 +742,90 @@ class Learner {
   }
 
  private:
+  // AWAC's actor loss, after the policy's sample a_pi ~ pi(.|s) (head_): the critics at the
+  // stored actions and at a_pi, the advantages and their weights, log pi(a_b|s).
+  T awac_loss_pieces(const Sample& b, T a) noexcept {
+    const T inv_b = T(1) / static_cast<T>(Batch);
+    const bool explicit_u = config_.uncertainty == Uncertainty::Explicit;
+    for (int c = 0; c < Critics; ++c) {  // Q_i(s, a_b): the stored (executed) actions
+      auto& ws = critic_ws_[c];
+      ws.input().template topRows<ObsSize>() = b.observation;
+      ws.input().template bottomRows<ActSize>() = b.action;
+      critics_[c].forward(ws);
+      oracle_q_.row(c) = ws.output().row(0);
+    }
+    for (int c = 0; c < Critics; ++c) {  // Q_i(s, a_pi): V(s) from the policy's sample
+      auto& ws = critic_ws_[c];
+      ws.input().template topRows<ObsSize>() = b.observation;
+      ws.input().template bottomRows<ActSize>() = head_.action;
+      critics_[c].forward(ws);
+      policy_q_.row(c) = ws.output().row(0);
+      policy_u_.row(c) = softplus_row(ws.output().row(1), offsets_[c]);
+    }
+    T q_sum = T(0), u_sum = T(0);
+    for (int j = 0; j < Batch; ++j) {
+      const T v = policy_q_.col(j).minCoeff();
+      advantage_(j) = oracle_q_.col(j).minCoeff() - v;
+      q_sum += v;
+      if (explicit_u) {
+        u_sum += policy_u_.col(j).mean();
+      } else {
+        const T m = policy_q_.col(j).mean();
+        u_sum += (policy_q_.col(j).array() - m).square().mean();
+      }
+    }
+    // w = B softmax(A / lambda) over the batch, shifted by the largest exponent (finite for
+    // any finite A; a non-finite A makes the loss non-finite and the step is rejected).
+    const T inv_lambda = T(1) / static_cast<T>(config_.awac_lambda);
+    const T top = advantage_.maxCoeff() * inv_lambda;
+    awac_weight_ = (advantage_.array() * inv_lambda - top).exp().matrix();
+    awac_weight_ *= static_cast<T>(Batch) / awac_weight_.sum();
+
+    // log pi(a_b|s) = sum_i [-eps_i^2/2 - log sigma_i - log(2 pi)/2 - log(1 - a_i^2)],
+    // eps = (atanh(a_b) - mean) / sigma.
+    constexpr T kHalfLog2Pi = T(0.91893853320467274178);
+    const auto mean = actor_ws_.output().template topRows<ActSize>();
+    const ActBatch log_sigma = actor_ws_.output()
+                                   .template bottomRows<ActSize>()
+                                   .cwiseMax(SquashedGaussian<T, ActSize, Batch>::kLogStdMin)
+                                   .cwiseMin(SquashedGaussian<T, ActSize, Batch>::kLogStdMax);
+    const ActBatch stored = b.action.cwiseMax(-kAwacActionLimit).cwiseMin(kAwacActionLimit);
+    stored_eps_ = ((stored.array().atanh() - mean.array()) / head_.sigma.array()).matrix();
+    stored_log_prob_ = (T(-0.5) * stored_eps_.array().square() - log_sigma.array() - kHalfLog2Pi -
+                        (T(1) - stored.array().square()).log())
+                           .matrix()
+                           .colwise()
+                           .sum();
+    T loss = T(0);
+    for (int j = 0; j < Batch; ++j)
+      loss += (-awac_weight_(j) * stored_log_prob_(j) + a * head_.log_prob(j)) * inv_b;
+    sup_.setZero();
+    stats_.mean_q = static_cast<float>(q_sum * inv_b);
+    stats_.mean_uncertainty = static_cast<float>(u_sum * inv_b);
+    last_actor_loss_ = loss;
+    return loss;
+  }
+
+  // The gradient of AWAC's loss (weights held fixed): the entropy term through the squashed
+  // Gaussian (reparameterised), and the weighted log-likelihood directly:
+  //   d log pi(a_b|s)/d mean = eps / sigma,  d log pi(a_b|s)/d log sigma = eps^2 - 1
+  // (none where the log-std clamp is active).
+  void awac_backward(T a) noexcept {
+    const T inv_b = T(1) / static_cast<T>(Batch);
+    head_.backward(ActBatch::Zero(), Row::Constant(a * inv_b), d_mean_, d_log_std_);
+    for (int j = 0; j < Batch; ++j) {
+      const T scale = -awac_weight_(j) * inv_b;
+      for (int i = 0; i < ActSize; ++i) {
+        const T eps = stored_eps_(i, j);
+        d_mean_(i, j) += scale * eps / head_.sigma(i, j);
+        if (!head_.clamped(i, j)) d_log_std_(i, j) += scale * (eps * eps - T(1));
+      }
+    }
+    d_actor_.template topRows<ActSize>() = d_mean_;
+    d_actor_.template bottomRows<ActSize>() = d_log_std_;
+    actor_.backward(actor_ws_, d_actor_, &actor_grad_);
+  }
+
   static constexpr std::array<std::uint32_t, 6> shape_words() noexcept {
     return {static_cast<std::uint32_t>(sizeof(T)), ObsSize, ActSize, Hidden, Batch, Critics};
   }
@@ -762,6 +901,8 @@ class Learner {
   Row target_q_ = Row::Zero();
   Row target_u_bootstrap_ = Row::Zero();
   Row sup_ = Row::Zero();
+  Row advantage_ = Row::Zero(), awac_weight_ = Row::Zero(), stored_log_prob_ = Row::Zero();
+  ActBatch stored_eps_ = ActBatch::Zero();
   std::array<int, Batch> argmin_{};
   Eigen::Matrix<T, 2, Batch> d_critic_;
   ActBatch d_action_, d_mean_, d_log_std_;

@@ -1,8 +1,18 @@
-// Ring-buffer replay store with compile-time capacity (paper Algorithm 1's D).
+// Replay store with compile-time capacity (paper Algorithm 1's D).
 //
 // Each entry: observation, executed action, oracle action, reward, next observation, and the
-// terminated and truncated flags kept apart (a truncated step still bootstraps). Insertion
-// overwrites the oldest entry once full. Sampling draws a compile-time batch uniformly, with
+// terminated and truncated flags kept apart (a truncated step still bootstraps). What a full
+// store keeps is its policy:
+//   ring (the default)  insertion overwrites the oldest entry: the newest Capacity transitions
+//   reservoir           a uniform random sample of every transition inserted so far (Vitter's
+//                       algorithm R; the CCGE paper's appendix "global distribution matching",
+//                       after Isele and Cosgun 2018): the n-th insertion (n counted from 0)
+//                       into a full store draws j uniform in [0, n] and replaces slot j when
+//                       j < Capacity, else is dropped. Each of the n + 1 transitions seen is
+//                       then held with probability Capacity / (n + 1).
+// The reservoir's draw is reservoir_draw(seed, n): a pure function of the seed and the count,
+// so the store carries no random stream of its own and its checkpoint is the ring's.
+// Sampling draws a compile-time batch uniformly, with
 // replacement, from the valid entries into caller-owned fixed-size matrices (one sample per
 // column, the layout the networks take). Nothing allocates; the store itself is
 // Capacity x (2 obs + 2 actions + 3) scalars, so large ones belong in static storage. A
@@ -19,6 +29,26 @@
 #include "ccge/rng.hpp"
 
 namespace ccge::rl {
+
+enum class ReplayPolicy : std::uint8_t { Ring, Reservoir };
+inline constexpr const char* kReplayPolicyNames[] = {"ring", "reservoir"};
+
+// The n-th output (n from 0) of SplitMix64 started at `seed`: a counter-based stream, so a
+// draw is a function of (seed, n) and needs no state.
+constexpr std::uint64_t counter_draw(std::uint64_t seed, std::uint64_t n) noexcept {
+  std::uint64_t z = seed + (n + 1) * 0x9E3779B97F4A7C15ULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+// The slot draw of the n-th insertion into a full reservoir: uniform in [0, n], as
+// counter_draw(seed, n) modulo n + 1 (a bias below (n + 1) / 2^64); for n = 2^64 - 1 (a
+// loaded count: n + 1 wraps to 0) the draw itself.
+constexpr std::uint64_t reservoir_draw(std::uint64_t seed, std::uint64_t n) noexcept {
+  const std::uint64_t d = counter_draw(seed, n);
+  return n + 1 == 0 ? d : d % (n + 1);
+}
 
 // One sampled batch, one transition per column (the layout the networks take).
 template <typename T, int ObsSize, int ActSize, int Batch>
@@ -46,7 +76,16 @@ class ReplayBuffer {
   template <int Batch>
   using Sample = ReplaySample<T, ObsSize, ActSize, Batch>;
 
-  // Stores a transition; false (nothing stored, rejected() counts it) if a value is non-finite.
+  // The store's policy (ring unless set; a reservoir draws with `seed`). Set it before the
+  // first insertion, and again after load() (a checkpoint holds the entries, not the policy).
+  void set_policy(ReplayPolicy policy, std::uint64_t seed = 0) noexcept {
+    policy_ = policy;
+    reservoir_seed_ = seed;
+  }
+  ReplayPolicy policy() const noexcept { return policy_; }
+
+  // Takes a transition in; false (nothing stored, rejected() counts it) if a value is
+  // non-finite. A full reservoir may drop a finite one (inserted() counts it, size() stays).
   bool insert(const Observation& observation, const Action& action, const Action& oracle_action,
               T reward, const Observation& next_observation, bool terminated,
               bool truncated) noexcept {
@@ -55,14 +94,16 @@ class ReplayBuffer {
       ++rejected_;
       return false;
     }
-    Entry& e = entries_[next_];
-    e.observation = observation;
-    e.action = action;
-    e.oracle_action = oracle_action;
-    e.reward = reward;
-    e.next_observation = next_observation;
-    e.terminated = terminated ? 1 : 0;
-    e.truncated = truncated ? 1 : 0;
+    if (policy_ == ReplayPolicy::Reservoir && size_ == Capacity) {
+      const std::uint64_t j = reservoir_draw(reservoir_seed_, inserted_);
+      ++inserted_;
+      if (j < static_cast<std::uint64_t>(Capacity))
+        write(entries_[j], observation, action, oracle_action, reward, next_observation, terminated,
+              truncated);
+      return true;
+    }
+    write(entries_[next_], observation, action, oracle_action, reward, next_observation, terminated,
+          truncated);
     next_ = next_ + 1 == Capacity ? 0 : next_ + 1;
     if (size_ < Capacity) ++size_;
     ++inserted_;
@@ -71,11 +112,16 @@ class ReplayBuffer {
 
   int size() const noexcept { return size_; }
   bool full() const noexcept { return size_ == Capacity; }
-  std::uint64_t inserted() const noexcept { return inserted_; }
+  std::uint64_t inserted() const noexcept { return inserted_; }  // finite ones taken in
   std::uint64_t rejected() const noexcept { return rejected_; }
-  void clear() noexcept { size_ = next_ = 0; }
+  // Empties the store (size and the count inserted; rejected() keeps counting).
+  void clear() noexcept {
+    size_ = next_ = 0;
+    inserted_ = 0;
+  }
 
-  // Entry i in insertion order: 0 is the oldest still held, size() - 1 the newest.
+  // Entry i in insertion order: 0 is the oldest still held, size() - 1 the newest (ring; a
+  // full reservoir has no such order: slot i).
   int slot_of(int i) const noexcept {
     const int oldest = size_ < Capacity ? 0 : next_;
     const int s = oldest + i;
@@ -127,12 +173,16 @@ class ReplayBuffer {
       w.put(e.truncated);
     }
   }
-  // Reads what save() wrote; false (store cleared) on a short read or inconsistent counters.
+  // Reads what save() wrote; false (store cleared) on a short read, inconsistent counters (a
+  // store that is not full holds slots 0 to size - 1 and writes slot size next; it has
+  // inserted at least size), or an entry insert() would have refused (a non-finite value, a
+  // flag other than 0 or 1).
   bool load(ByteReader& r) noexcept {
     std::int32_t size = 0, next = 0;
     std::uint64_t inserted = 0, rejected = 0;
     if (!(r.get(size) && r.get(next) && r.get(inserted) && r.get(rejected)) || size < 0 ||
-        size > Capacity || next < 0 || next >= Capacity || r.remaining() < kStateBytes - 24) {
+        size > Capacity || next < 0 || next >= Capacity || (size < Capacity && next != size) ||
+        inserted < static_cast<std::uint64_t>(size) || r.remaining() < kStateBytes - 24) {
       clear();
       return false;
     }
@@ -144,6 +194,12 @@ class ReplayBuffer {
       r.get(e.next_observation);
       r.get(e.terminated);
       r.get(e.truncated);
+      if (!finite(e.observation) || !finite(e.action) || !finite(e.oracle_action) ||
+          !std::isfinite(e.reward) || !finite(e.next_observation) || e.terminated > 1 ||
+          e.truncated > 1) {
+        clear();
+        return false;
+      }
     }
     size_ = size;
     next_ = next;
@@ -153,6 +209,19 @@ class ReplayBuffer {
   }
 
  private:
+  struct Entry;
+  static void write(Entry& e, const Observation& observation, const Action& action,
+                    const Action& oracle_action, T reward, const Observation& next_observation,
+                    bool terminated, bool truncated) noexcept {
+    e.observation = observation;
+    e.action = action;
+    e.oracle_action = oracle_action;
+    e.reward = reward;
+    e.next_observation = next_observation;
+    e.terminated = terminated ? 1 : 0;
+    e.truncated = truncated ? 1 : 0;
+  }
+
   struct Entry {
     Observation observation;
     Action action;
@@ -173,6 +242,8 @@ class ReplayBuffer {
   int next_ = 0;  // slot the next insertion writes
   std::uint64_t inserted_ = 0;
   std::uint64_t rejected_ = 0;
+  ReplayPolicy policy_ = ReplayPolicy::Ring;
+  std::uint64_t reservoir_seed_ = 0;
 };
 
 }  // namespace ccge::rl

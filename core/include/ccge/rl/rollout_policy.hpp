@@ -24,8 +24,10 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 
 #include "ccge/eigen.hpp"
+#include "ccge/nn/kernels/cortex_m.hpp"
 #include "ccge/nn/mlp.hpp"
 #include "ccge/optim/vector_ops.hpp"
 #include "ccge/rl/guidance.hpp"
@@ -58,9 +60,82 @@ struct CriticReadings {
   T q_policy[Critics], u_policy[Critics], q_oracle[Critics], u_oracle[Critics];
 };
 
+#if CCGE_NN_CORTEX_M_KERNELS
+namespace detail {
+
+// Whether critic_decision takes the Cortex-M path for this critic: float, Obs+Act-H-H-2 with
+// ReLU hidden layers and an identity output, H a multiple of 8.
+template <typename Critic>
+constexpr bool paired_critic_path() noexcept {
+  if (!std::is_same_v<typename Critic::Scalar, float> || Critic::kLayers != 3) return false;
+  if (Critic::kHiddenActivation != nn::Activation::ReLU) return false;
+  if (Critic::kOutputActivation != nn::Activation::Identity) return false;
+  return Critic::width(1) == Critic::width(2) && Critic::width(1) % 8 == 0 &&
+         Critic::width(1) < 1024 && Critic::width(3) == 2;
+}
+template <typename Critic>
+inline constexpr bool kPairedCriticPath = paired_critic_path<Critic>();
+
+// critic_decision on Cortex-M. The two columns share the observation, so each critic's first
+// layer takes it once (a one-column pass over the observation's columns of the weights, z =
+// b + W_s s) and only the action's columns run twice (z + W_a a_pi, z + W_a a_o); the layers
+// after run both columns in one pass of the two-column kernel, which loads each weight once.
+// Between the layers the columns stay in the kernels' paired layout (kernels/cortex_m.hpp),
+// with the ReLU as a separate pass over the bits. At 23-128-128 this is 74 496
+// multiply-accumulates for two critics instead of 80 384 (docs/firmware.md has the
+// instruction counts). The results differ from the host's path in summation order (and the
+// ReLU maps -0 to +0). The workspace is scratch here: its input holds the actions in the
+// paired layout, activation 0 the first hidden layer, activation 1 first z and then the
+// second hidden layer, both paired; output() holds the last critic's outputs, as on the host.
+template <int ObsSize, int ActSize, typename Critic, int Critics>
+GuidanceDecision<float> paired_critic_decision(const Critic (&critics)[Critics],
+                                               const float (&offsets)[Critics],
+                                               typename Critic::template Workspace<2>& ws,
+                                               const float* observation, const float* policy_action,
+                                               const float* oracle_action,
+                                               const DecisionSettings<float>& settings,
+                                               CriticReadings<float, Critics>* readings) noexcept {
+  namespace cm = nn::kernels::cortex_m;
+  constexpr int kHidden = Critic::width(1);
+  float* actions = ws.input().data();
+  for (int g = 0; g < ActSize; g += 4) {
+    const int n = ActSize - g < 4 ? ActSize - g : 4;
+    for (int i = 0; i < n; ++i) {
+      actions[2 * g + i] = policy_action[g + i];
+      actions[2 * g + n + i] = oracle_action[g + i];
+    }
+  }
+  float* h1 = ws.template activation<0>().data();
+  float* h2 = ws.template activation<1>().data();
+  float* out = ws.template activation<2>().data();
+  CriticReadings<float, Critics> local;
+  CriticReadings<float, Critics>& r = readings != nullptr ? *readings : local;
+  for (int c = 0; c < Critics; ++c) {
+    const Critic& q = critics[c];
+    const float* w1 = q.template weight<0>().data();
+    cm::column_pass<kHidden, ObsSize>(w1, q.template bias<0>().data(), observation, h2);
+    cm::paired_matvec_bias<kHidden, ActSize>(w1 + ObsSize * kHidden, h2, actions, h1);
+    cm::relu_in_place<2 * kHidden>(h1);
+    cm::paired_matvec_bias<kHidden, kHidden>(q.template weight<1>().data(),
+                                             q.template bias<1>().data(), h1, h2);
+    cm::relu_in_place<2 * kHidden>(h2);
+    cm::paired_head2<kHidden>(q.template weight<2>().data(), q.template bias<2>().data(), h2, out);
+    r.q_policy[c] = out[0];
+    r.u_policy[c] = softplus(out[1] + offsets[c]);
+    r.q_oracle[c] = out[2];
+    r.u_oracle[c] = softplus(out[3] + offsets[c]);
+  }
+  return guidance_decision<float>(settings.uncertainty, r.q_oracle, r.u_oracle, r.q_policy,
+                                  r.u_policy, Critics, settings.lambda, settings.q_epsilon);
+}
+
+}  // namespace detail
+#endif
+
 // The CCGE decision for one state and a pair of actions. Column 0 of the batch-2 workspace is
 // (s, a_pi), column 1 (s, a_o): one pass per critic, which the paired matrix-vector kernel
-// (kernels::matvec2_bias) runs loading each weight once. Fills readings when given.
+// (kernels::matvec2_bias) runs loading each weight once. Fills readings when given. On
+// Cortex-M the critics of the learner's shape take detail::paired_critic_decision instead.
 template <int ObsSize, int ActSize, typename Critic, int Critics, typename T>
 GuidanceDecision<T> critic_decision(const Critic (&critics)[Critics], const T (&offsets)[Critics],
                                     typename Critic::template Workspace<2>& ws,
@@ -68,6 +143,12 @@ GuidanceDecision<T> critic_decision(const Critic (&critics)[Critics], const T (&
                                     const T* oracle_action, const DecisionSettings<T>& settings,
                                     CriticReadings<T, Critics>* readings = nullptr) noexcept {
   static_assert(Critic::kInputs == ObsSize + ActSize, "the critic takes (s, a)");
+#if CCGE_NN_CORTEX_M_KERNELS
+  if constexpr (detail::kPairedCriticPath<Critic> && std::is_same_v<T, float>) {
+    return detail::paired_critic_decision<ObsSize, ActSize>(
+        critics, offsets, ws, observation, policy_action, oracle_action, settings, readings);
+  }
+#endif
   auto in = ws.input();
   for (int i = 0; i < ObsSize; ++i) in(i, 0) = in(i, 1) = observation[i];
   for (int i = 0; i < ActSize; ++i) {

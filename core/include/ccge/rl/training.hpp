@@ -10,6 +10,20 @@
 // {observation, reward, terminated, truncated} (ccge_sim's tasks and Pendulum); Oracle follows
 // ccge::control::Oracle (use NoOracle for plain SAC).
 //
+// The baselines that use the oracle otherwise than CCGE's decision are roll-ins of this loop
+// (ScheduleConfig; the learner then trains as SAC, or with AWAC's actor loss):
+//   JSRL-random (Uchendu et al. 2022)   episode e: the oracle acts its first h_e steps, then
+//                                       the policy; h_e ~ U{0, ..., H}
+//   AWAC (Nair et al. 2020)             the oracle acts the run's first N steps (the
+//                                       demonstrations, stored as any transition); after the
+//                                       N-th, P epochs of floor(P N / B) updates in all on the
+//                                       store, then online learning as usual
+// h_e = counter_draw(mix(env_seed ^ kJumpStartStream, 0), e) modulo H + 1 (replay.hpp): a
+// function of the seeds and the episode index, like the episode's own seed, so no stream is
+// drawn from (with or without a roll-in), the two halves below share none, and a checkpoint
+// needs no state for it. Roll-in steps count in the acting policy's statistics as decisions
+// that executed the oracle's action (Learner::count_roll_in_step).
+//
 // The loop owns the replay store and the sampled batch: it is large, so the caller keeps it in
 // static storage or allocates it once at start-up. Nothing allocates in step().
 #pragma once
@@ -32,6 +46,13 @@ struct NoOracle {
   std::array<float, ActSize> step(const float*) noexcept { return {}; }
 };
 
+// Who acts besides the learner's own decision.
+enum class RollIn : std::uint8_t {
+  None,            // the learner acts (CCGE, SAC)
+  JumpStart,       // JSRL-random: the oracle acts the first h_e ~ U{0..H} steps of episode e
+  Demonstrations,  // AWAC: the oracle acts the first N steps; then the pre-training updates
+};
+
 struct TrainingConfig {
   int learning_starts = 1000;  // transitions stored before the first update (>= 1)
   int updates_per_step = 1;    // learner updates per environment step (>= 0)
@@ -40,7 +61,7 @@ struct TrainingConfig {
   std::uint64_t sample_seed = 2;
 
   // The name of the first field outside its range, or null.
-  constexpr const char* error() const noexcept { return first_invalid_field(*this); }
+  constexpr const char* error() const noexcept;
 };
 
 // The fields of TrainingConfig (ccge/fields.hpp), in file order: only ever appended.
@@ -58,6 +79,53 @@ constexpr void for_each_field(C& c, F&& f) {
   f(Seed<U64>{"env_seed", "base of the training episodes' seeds", c.env_seed});
   f(Seed<U64>{"sample_seed", "seed of the replay sampling", c.sample_seed});
 }
+
+// Defined after the field list: clang instantiates the constexpr first_invalid_field at
+// its first use, where the list must already be declared.
+constexpr const char* TrainingConfig::error() const noexcept { return first_invalid_field(*this); }
+
+// The loop's settings beyond TrainingConfig: the baselines' roll-ins and the replay store's
+// policy. Its own field list, visited at the end of `ccge train`'s run settings (where
+// TrainingConfig's list sits inside that list), so that each list only grows at its end.
+struct ScheduleConfig {
+  RollIn roll_in = RollIn::None;  // the algorithm's choice (not a field: `ccge train --algo`)
+  ReplayPolicy replay = ReplayPolicy::Ring;
+  int jsrl_horizon = 0;              // H; 0: the environment's step limit (Env::max_steps())
+  int awac_demonstrations = 100000;  // N (the CCGE paper's appendix)
+  int awac_pretrain_epochs = 10;     // P (the same)
+
+  constexpr const char* error() const noexcept;
+};
+
+template <typename C, typename F>
+requires std::is_same_v<std::remove_const_t<C>, ScheduleConfig>
+constexpr void for_each_field(C& c, F&& f) {
+  using Int = FieldRef<C, int>;
+  constexpr int kIntMax = 2147483647;
+  f(Choice<FieldRef<C, ReplayPolicy>>{
+      "replay",
+      "the replay store when full: ring (the newest transitions) or reservoir (a uniform sample "
+      "of all so far: global distribution matching)",
+      c.replay, kReplayPolicyNames, 2});
+  f(Number<Int>{"jsrl_horizon",
+                "jsrl: the oracle acts the first h ~ U{0..H} steps of each episode (0: the task's "
+                "episode step limit)",
+                c.jsrl_horizon, 0, kIntMax});
+  f(Number<Int>{"awac_demonstrations", "awac: oracle transitions collected before learning",
+                c.awac_demonstrations, 1, kIntMax});
+  f(Number<Int>{"awac_pretrain_epochs",
+                "awac: epochs of updates on the demonstrations (an epoch: demonstrations / batch "
+                "updates)",
+                c.awac_pretrain_epochs, 0, 100000});
+}
+
+// Defined after the field list: clang instantiates the constexpr first_invalid_field at
+// its first use, where the list must already be declared.
+constexpr const char* ScheduleConfig::error() const noexcept { return first_invalid_field(*this); }
+
+// The base of the JSRL roll-in lengths' draws, and of the reservoir's (mixed with a seed).
+inline constexpr std::uint64_t kJumpStartStream = 0x4A53524C2D52414EULL;
+inline constexpr std::uint64_t kReservoirStream = 0x5245534552564F49ULL;
 
 struct EpisodeSummary {
   double ret = 0.0;  // undiscounted return
@@ -87,17 +155,34 @@ class TrainingLoop {
   using Replay = typename LearnerT::template Replay<Capacity>;
   using Action = std::array<float, kAct>;
 
-  TrainingLoop(Env& env, OracleT& oracle, LearnerT& learner, const TrainingConfig& config) noexcept
+  TrainingLoop(Env& env, OracleT& oracle, LearnerT& learner, const TrainingConfig& config,
+               const ScheduleConfig& schedule = {}) noexcept
       : env_(env),
         oracle_(oracle),
         learner_(learner),
         config_(config),
-        config_error_(config.error()),
-        rng_(config.sample_seed) {}
+        schedule_(schedule),
+        config_error_(config.error() != nullptr ? config.error() : schedule.error()),
+        rng_(config.sample_seed) {
+    if (schedule_.roll_in == RollIn::JumpStart && schedule_.jsrl_horizon == 0) {
+      if constexpr (requires { env.max_steps(); })
+        schedule_.jsrl_horizon = env.max_steps();
+      else if (config_error_ == nullptr)
+        config_error_ = "jsrl_horizon (this environment has no step limit: give it)";
+    }
+    demonstrations_done_ = schedule_.roll_in != RollIn::Demonstrations;
+    apply_replay_policy();
+  }
 
   bool ok() const noexcept { return config_error_ == nullptr && learner_.ok(); }
   const char* config_error() const noexcept {
     return config_error_ != nullptr ? config_error_ : learner_.config_error();
+  }
+  const ScheduleConfig& schedule() const noexcept { return schedule_; }
+  // JSRL: the oracle's steps at the start of episode e, h_e in [0, H].
+  std::uint64_t jump_start_steps(std::uint64_t episode) const noexcept {
+    const std::uint64_t h = static_cast<std::uint64_t>(schedule_.jsrl_horizon);
+    return counter_draw(episode_seed(config_.env_seed ^ kJumpStartStream, 0), episode) % (h + 1);
   }
 
   // One environment step (starting an episode first if none is running) and its updates.
@@ -120,6 +205,7 @@ class TrainingLoop {
     Action action, oracle_action;
     float reward;
     bool terminated, truncated;
+    bool last_demonstration;  // AWAC: the N-th step; storing it starts the pre-training
   };
 
   // The control half: the oracle, policy.act (policy: this loop's learner or a copy of it that
@@ -131,7 +217,11 @@ class TrainingLoop {
     const std::array<float, kAct> oracle_action = oracle_.step(obs_.data());
     Action action;
     bool followed = false;
-    if (env_steps_ < static_cast<std::uint64_t>(config_.random_steps)) {
+    if (rolling_in()) {
+      action = oracle_action;
+      followed = true;
+      if constexpr (requires { policy.count_roll_in_step(); }) policy.count_roll_in_step();
+    } else if (env_steps_ < static_cast<std::uint64_t>(config_.random_steps)) {
       for (float& a : action) a = random_actions.uniform(-1.0f, 1.0f);
     } else {
       const auto d = policy.act(obs_.data(), oracle_action.data());
@@ -148,6 +238,9 @@ class TrainingLoop {
     out.truncated = r.truncated;
     obs_ = r.observation;
     ++env_steps_;
+    out.last_demonstration =
+        schedule_.roll_in == RollIn::Demonstrations &&
+        env_steps_ == static_cast<std::uint64_t>(schedule_.awac_demonstrations);
     episode_.ret += static_cast<double>(r.reward);
     ++episode_.length;
     episode_.oracle_steps += followed ? 1 : 0;
@@ -167,17 +260,27 @@ class TrainingLoop {
   }
 
   // The learning half: stores the transition, then runs updates_per_step updates once the
-  // store holds learning_starts transitions.
+  // store holds learning_starts transitions (and, AWAC, the demonstrations are complete).
   void learn(const Transition& t) noexcept {
     store(t);
     if (ready_to_update())
       for (int u = 0; u < config_.updates_per_step; ++u) update_once();
   }
+  // Stores the transition; the last demonstration's is followed by AWAC's pre-training.
   void store(const Transition& t) noexcept {
     replay_.insert(t.obs, t.action, t.oracle_action, t.reward, t.next_obs, t.terminated,
                    t.truncated);
+    if (t.last_demonstration) pretrain();
   }
-  bool ready_to_update() const noexcept { return replay_.size() >= config_.learning_starts; }
+  bool ready_to_update() const noexcept {
+    return demonstrations_done_ && replay_.size() >= config_.learning_starts;
+  }
+  // AWAC's pre-training updates on the store (of demonstrations alone): P epochs of N / B.
+  std::uint64_t pretraining_updates() const noexcept {
+    return static_cast<std::uint64_t>(schedule_.awac_pretrain_epochs) *
+           static_cast<std::uint64_t>(schedule_.awac_demonstrations) /
+           static_cast<std::uint64_t>(LearnerT::kBatch);
+  }
   // One learner update on a uniform batch from the store.
   void update_once() noexcept {
     replay_.sample(rng_, sample_);
@@ -225,7 +328,7 @@ class TrainingLoop {
       if (magic[i] != kMagic[i]) return false;
     if (!(r.get(env_steps) && r.get(episodes) && r.get(env_seed) && r.get(sample_seed) &&
           r.get(rs) && r.get(with_replay)) ||
-        with_replay > 1)
+        with_replay > 1 || !Rng::reachable(rs))
       return false;
     if (with_replay != 0) {
       if (r.remaining() != Replay::kStateBytes || !replay_.load(r)) return false;
@@ -239,6 +342,11 @@ class TrainingLoop {
     config_.sample_seed = sample_seed;
     rng_.set_state(rs);
     in_episode_ = false;
+    // Checkpoints are taken after a step's learning half: past the N-th step, the pre-training
+    // has run.
+    demonstrations_done_ = schedule_.roll_in != RollIn::Demonstrations ||
+                           env_steps_ >= static_cast<std::uint64_t>(schedule_.awac_demonstrations);
+    apply_replay_policy();
     return true;
   }
 
@@ -248,12 +356,36 @@ class TrainingLoop {
     oracle_.reset();
     episode_ = {};
     in_episode_ = true;
+    roll_in_steps_ = schedule_.roll_in == RollIn::JumpStart ? jump_start_steps(episodes_) : 0;
+  }
+
+  // Whether the oracle acts this step (the roll-in of JSRL or AWAC).
+  bool rolling_in() const noexcept {
+    switch (schedule_.roll_in) {
+      case RollIn::None: return false;
+      case RollIn::JumpStart: return static_cast<std::uint64_t>(episode_.length) < roll_in_steps_;
+      case RollIn::Demonstrations:
+        return env_steps_ < static_cast<std::uint64_t>(schedule_.awac_demonstrations);
+    }
+    return false;
+  }
+
+  void pretrain() noexcept {
+    const std::uint64_t n = pretraining_updates();
+    if (replay_.size() > 0)
+      for (std::uint64_t u = 0; u < n; ++u) update_once();
+    demonstrations_done_ = true;
+  }
+
+  void apply_replay_policy() noexcept {
+    replay_.set_policy(schedule_.replay, episode_seed(config_.sample_seed ^ kReservoirStream, 0));
   }
 
   Env& env_;
   OracleT& oracle_;
   LearnerT& learner_;
   TrainingConfig config_;
+  ScheduleConfig schedule_;
   const char* config_error_;
   Rng rng_;
   Replay replay_;
@@ -264,6 +396,8 @@ class TrainingLoop {
   std::uint64_t episodes_ = 0;
   EpisodeSummary episode_{};
   EpisodeSummary last_episode_{};
+  std::uint64_t roll_in_steps_ = 0;  // JSRL: h of the running episode
+  bool demonstrations_done_ = true;  // AWAC: the pre-training has run (learning half's state)
 };
 
 }  // namespace ccge::rl

@@ -1,9 +1,9 @@
-// sitl_run: QuadX-Hover on the host's ODE simulator, flown by the learning firmware image under
-// QEMU (software in the loop), with evaluations on `ccge train`'s evaluation episodes.
+// `ccge sitl`: QuadX-Hover on the host's ODE simulator, flown by the learning firmware image
+// under QEMU (software in the loop), with evaluations on `ccge train`'s evaluation episodes.
 //
-//   sitl_run --firmware fw_sitl.elf --steps N [--eval-every K] [--eval-episodes E] [--seed S]
-//            [--mode locked|free] [--out DIR] [--learning-starts L] [--updates-per-step U]
-//            [--target qemu|host]
+//   ccge sitl --firmware fw_sitl.elf --steps N [--eval-every K] [--eval-episodes E] [--seed S]
+//             [--mode locked|free] [--out DIR] [--learning-starts L] [--updates-per-step U]
+//             [--target qemu|host]
 //
 // Each training step sends the observation, the reward and the episode flags and flies the
 // action the target returns; every K training steps E deterministic evaluation episodes are
@@ -38,6 +38,7 @@
 #include "ccge/rl/policy.hpp"
 #include "ccge/rng.hpp"
 #include "ccge_sim/quadx_tasks.hpp"
+#include "sitl_command.hpp"
 #include "sitl_target.hpp"
 
 namespace {
@@ -54,13 +55,14 @@ constexpr int kObs = ccge::sim::QuadXHover::kObservationSize;
 constexpr int kAct = ccge::sim::QuadXHover::kActionSize;
 // The firmware image's sizes (platform/cortex-m/sitl/sitl_image.hpp), for --target host and the
 // default Hello; the image refuses a Hello with others.
-constexpr int kImageHidden = 32, kImageBatch = 32, kImageSlots = 2072;
+constexpr int kImageHidden = 32, kImageBatch = 32, kImageSlots = 2064;
 
 double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
 struct Options {
+  std::string task = "hover";
   std::string firmware;
   std::string target = "qemu";
   std::string qemu = "qemu-system-arm";
@@ -237,12 +239,13 @@ int inject_bad_frames(SitlTarget& target) {
   damaged_step(proto::kVersion, ccge::link::kHeaderBytes + 20);  // payload: CRC refuses it
   damaged_step(proto::kVersion, 5);                              // sequence: header check
   damaged_step(proto::kVersion + 1, 1u << 30);                   // another protocol version
+  target.expect_refusals(2);  // the CRC and the version refusals (a bad header says nothing)
   target.send_raw(bytes.data(), bytes.size());
   const proto::Stats after = target.stats();
   int failures = 0;
   auto check = [&](bool ok, const char* what) {
     if (!ok) {
-      std::fprintf(stderr, "sitl_run: FAILED (injected frames): %s\n", what);
+      std::fprintf(stderr, "ccge sitl: FAILED (injected frames): %s\n", what);
       ++failures;
     }
   };
@@ -252,8 +255,11 @@ int inject_bad_frames(SitlTarget& target) {
   check(after.bad_version - before.bad_version == 1, "the other version was not refused");
   check(after.skipped_bytes > before.skipped_bytes, "the garbage was not skipped");
   check(after.steps == before.steps, "a damaged Step was acted on");
+  check(target.refusals().size() == 2, "the target did not report the two refusals");
+  for (const std::string& r : target.refusals())
+    std::printf("ccge sitl: the target: %s\n", r.c_str());
   std::printf(
-      "sitl_run: injected 64 bytes of garbage and %u damaged Steps: refused %u (crc %u, "
+      "ccge sitl: injected 64 bytes of garbage and %u damaged Steps: refused %u (crc %u, "
       "header %u, version %u), %u bytes skipped, none acted on\n",
       kInjectedBadFrames, after.bad_frames - before.bad_frames, after.bad_crc - before.bad_crc,
       after.bad_header - before.bad_header, after.bad_version - before.bad_version,
@@ -272,9 +278,11 @@ template <typename Target>
 int run(Target& target, const Options& o, const proto::Hello& hello) {
   namespace fs = std::filesystem;
   const auto t_start = Clock::now();
+  std::error_code dir_error;
+  std::filesystem::create_directories(o.out, dir_error);
   const proto::HelloAck& ack = target.start(hello);
   std::printf(
-      "sitl_run: target %s: observation %u, action %u, hidden %u, batch %u, replay %u slots, "
+      "ccge sitl: target %s: observation %u, action %u, hidden %u, batch %u, replay %u slots, "
       "learner %u of %u bytes, mode %s\n",
       o.target == "host" ? "host (in process)"
       : ack.cpu == 7     ? "Cortex-M7 (QEMU mps2-an500)"
@@ -407,21 +415,39 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
   std::string error;
   double worst = 0;
   if (!host_actions(ack.hidden, blob, observations, mine, error)) {
-    std::fprintf(stderr, "sitl_run: %s\n", error.c_str());
+    std::fprintf(stderr, "ccge sitl: %s\n", error.c_str());
     ++failures;
   } else {
-    for (std::size_t k = 0; k < mine.size(); ++k)
+    // Relative to the action's scale (its largest component, at least 1e-3): a component near
+    // zero is the small difference of large terms in the last layer, where host and target
+    // round differently (FMA contraction, summation order), so its own relative error says
+    // nothing about the policy.
+    double worst_abs = 0;
+    std::ofstream check_file(o.out + "/policy_check.csv");
+    check_file.precision(9);
+    check_file << "index,target0,target1,target2,target3,host0,host1,host2,host3\n";
+    for (std::size_t k = 0; k < mine.size(); ++k) {
+      double scale = 1e-3, diff = 0;
       for (int i = 0; i < kAct; ++i) {
         const double t = target_actions[k][static_cast<std::size_t>(i)];
         const double h = mine[k][static_cast<std::size_t>(i)];
-        worst = std::max(worst, std::fabs(t - h) / std::max(std::fabs(t), 1e-3));
+        scale = std::max(scale, std::fabs(t));
+        diff = std::max(diff, std::fabs(t - h));
       }
+      worst = std::max(worst, diff / scale);
+      worst_abs = std::max(worst_abs, diff);
+      check_file << k;
+      for (float v : target_actions[k]) check_file << "," << v;
+      for (float v : mine[k]) check_file << "," << v;
+      check_file << "\n";
+    }
     std::printf(
-        "sitl_run: final policy (%zu bytes, %u updates) on %zu observations: worst relative "
-        "difference target/host %.3g (tolerance %.0e)\n",
-        blob.size(), fin.updates, observations.size(), worst, o.policy_tolerance);
+        "ccge sitl: final policy (%zu bytes, %u updates) on %zu observations: worst "
+        "difference target/host %.3g relative to the action's scale (tolerance %.0e), "
+        "%.3g absolute\n",
+        blob.size(), fin.updates, observations.size(), worst, o.policy_tolerance, worst_abs);
     if (!(worst <= o.policy_tolerance)) {
-      std::fprintf(stderr, "sitl_run: FAILED: the host's actions differ from the target's\n");
+      std::fprintf(stderr, "ccge sitl: FAILED: the host's actions differ from the target's\n");
       ++failures;
     }
   }
@@ -432,7 +458,7 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
       // The host goes silent: the target must notice and stop with its host-gone code.
       const double wait = o.target_timeout_s + 30.0;
       const int code = target.wait_for_exit(wait);
-      std::printf("sitl_run: host silent; the target stopped with %d (%s)\n", code,
+      std::printf("ccge sitl: host silent; the target stopped with %d (%s)\n", code,
                   code == 20 ? "host gone, as it should" : "not the host-gone code 20");
       if (code != 20) ++failures;
     } else {
@@ -488,7 +514,7 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
         << t.learner_wait_s << "\nother_wait_s " << t.other_wait_s << "\nsteps " << t.steps
         << "\nbytes_sent " << t.bytes_sent << "\nbytes_received " << t.bytes_received << "\n";
       std::printf(
-          "sitl_run: wall %.1f s: simulation %.1f s, waiting for Actions %.1f s, for "
+          "ccge sitl: wall %.1f s: simulation %.1f s, waiting for Actions %.1f s, for "
           "LearnerDone %.1f s, other replies %.1f s; %llu steps, %llu + %llu bytes\n",
           wall, sim_s, t.action_wait_s, t.learner_wait_s, t.other_wait_s,
           static_cast<unsigned long long>(t.steps), static_cast<unsigned long long>(t.bytes_sent),
@@ -499,7 +525,7 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
   // Checks of the run's counters.
   auto check = [&](bool ok, const char* what) {
     if (!ok) {
-      std::fprintf(stderr, "sitl_run: FAILED: %s\n", what);
+      std::fprintf(stderr, "ccge sitl: FAILED: %s\n", what);
       ++failures;
     }
   };
@@ -515,10 +541,11 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
   check(s.discontinuities == 0, "training steps did not follow each other");
   check(s.transitions_stored == s.transitions_sent || o.target == "host",
         "transitions sent and stored differ");
+  check(s.queue_drops == 0 || o.mode == "free", "locked mode dropped transitions");
   for (float v : {s.critic_loss, s.actor_loss, s.alpha, s.mean_q, s.mean_uncertainty})
     check(std::isfinite(v), "a learner statistic is not finite");
   std::printf(
-      "sitl_run: %ld steps, %u updates, %u oracle decisions of %u, replay %u, "
+      "ccge sitl: %ld steps, %u updates, %u oracle decisions of %u, replay %u, "
       "control step %u instr max (%llu mean), pick-up %u max, update %u instr max (%llu mean), "
       "stack %u of %u bytes, heap requests %u, exit %d -> %s\n",
       o.steps, s.updates, s.oracle_decisions, s.decisions, s.replay_size,
@@ -528,15 +555,27 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
       static_cast<unsigned long long>(
           s.updates_measured > 0 ? s.update_instructions_total / s.updates_measured : 0),
       s.stack_bytes_used, s.stack_bytes, s.heap_requests, exit_code, o.out.c_str());
-  if (failures == 0) std::printf("sitl_run: PASS\n");
+  if (failures == 0) std::printf("ccge sitl: PASS\n");
   return failures == 0 ? 0 : 1;
 }
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  Options o;
-  CLI::App app{"sitl_run: QuadX-Hover against the learning firmware under QEMU"};
+namespace ccge::host {
+
+namespace {
+Options sitl_options;  // the subcommand's options, filled by the parser
+}  // namespace
+
+CLI::App* add_sitl_command(CLI::App& parent) {
+  Options& o = sitl_options;
+  CLI::App* cmd = parent.add_subcommand(
+      "sitl",
+      "train on the flight controller: the learning firmware image under QEMU flies "
+      "QuadX-Hover on this host's simulator over its UART (software in the loop)");
+  CLI::App& app = *cmd;
+  app.add_option("--task", o.task, "the task the image learns (hover)")
+      ->check(CLI::IsMember({"hover"}));
   app.add_option("--firmware", o.firmware, "the SITL image (fw_sitl.elf)");
   app.add_option("--target", o.target, "qemu (the image) or host (the same halves in process)")
       ->check(CLI::IsMember({"qemu", "host"}));
@@ -563,14 +602,18 @@ int main(int argc, char** argv) {
                  "seconds of host silence after which the target stops (default: --timeout)");
   app.add_flag("--skip-if-missing", o.skip_if_missing,
                "exit with 77 (a skipped test) when the firmware image does not exist");
-  CLI11_PARSE(app, argc, argv);
+  return cmd;
+}
+
+int run_sitl() {
+  Options& o = sitl_options;
   if (o.target == "qemu" && o.firmware.empty()) {
-    std::fprintf(stderr, "sitl_run: --firmware is required with --target qemu\n");
+    std::fprintf(stderr, "ccge sitl: --firmware is required with --target qemu\n");
     return 2;
   }
   if (o.target == "qemu" && o.skip_if_missing && !std::filesystem::exists(o.firmware)) {
     std::printf(
-        "sitl_run: SKIPPED: no firmware image at %s (the host build makes it when "
+        "ccge sitl: SKIPPED: no firmware image at %s (the host build makes it when "
         "CCGE_SITL_BUILD_FIRMWARE is on, or name one with CCGE_SITL_FIRMWARE)\n",
         o.firmware.c_str());
     return 77;
@@ -598,7 +641,7 @@ int main(int argc, char** argv) {
   hello.training.env_seed = rl::episode_seed(o.seed, 0xE5);
   hello.training.sample_seed = rl::episode_seed(o.seed, 0x5A);
   if (const char* e = hello.training.error()) {
-    std::fprintf(stderr, "sitl_run: invalid setting: %s\n", e);
+    std::fprintf(stderr, "ccge sitl: invalid setting: %s\n", e);
     return 2;
   }
   try {
@@ -616,7 +659,9 @@ int main(int argc, char** argv) {
     SitlTarget target(so);
     return run(target, o, hello);
   } catch (const SitlError& e) {
-    std::fprintf(stderr, "sitl_run: %s\n", e.what());
+    std::fprintf(stderr, "ccge sitl: %s\n", e.what());
     return 2;
   }
 }
+
+}  // namespace ccge::host

@@ -218,6 +218,12 @@ SitlTarget::Frame SitlTarget::expect(proto::MessageType type, double deadline,
       std::size_t len = 0;
       std::string why = "(undecodable)";
       if (proto::decode_error(f.view(), head, text, len)) why.assign(text, len);
+      if (head.code == static_cast<std::uint8_t>(proto::ErrorCode::RefusedFrame) &&
+          expected_refusals_ > 0) {
+        --expected_refusals_;
+        refusals_.push_back(why);
+        continue;
+      }
       fail(std::string("the target refused a ") + proto::message_name(head.refused_type) +
            " while the host waited for " + waiting_for + ": " + why);
     }
@@ -238,13 +244,14 @@ const proto::HelloAck& SitlTarget::start(const proto::Hello& hello) {
   const double deadline = now() + options_.start_timeout_s;
   connect_socket(deadline);
   send(proto::encode_hello(sender_, hello, tx_.data(), tx_.size()));
-  Frame f = receive(deadline, "HelloAck");
+  Frame f = receive(deadline, "HelloAck (an image that stays silent may not be a SITL image)");
   if (f.type == static_cast<std::uint8_t>(proto::MessageType::Error)) {
     proto::ErrorHead head;
     const char* text = nullptr;
     std::size_t len = 0;
     proto::decode_error(f.view(), head, text, len);
-    fail("the target refused the Hello: " + std::string(text != nullptr ? text : "", len));
+    fail("the target refused the Hello: " + std::string(text != nullptr ? text : "", len) +
+         " (an image built from other sources than this host: rebuild both)");
   }
   if (f.type != static_cast<std::uint8_t>(proto::MessageType::HelloAck) ||
       !proto::decode_message(f.view(), ack_))

@@ -95,6 +95,10 @@ class SitlTarget {
   // host go silent and waits up to timeout_s for QEMU to stop on its own: its exit status, or
   // -1 if it is still running.
   void send_raw(const std::uint8_t* bytes, std::size_t n);
+  // The target reports frames it refused after a valid header (ErrorCode::RefusedFrame); such
+  // a report fails the call that receives it, except for the next `n` after this call.
+  void expect_refusals(int n) noexcept { expected_refusals_ += n; }
+  const std::vector<std::string>& refusals() const noexcept { return refusals_; }
   std::uint16_t next_sequence() const noexcept { return sender_.next_sequence(); }
   int wait_for_exit(double timeout_s);
 
@@ -136,6 +140,8 @@ class SitlTarget {
   std::vector<Frame> ready_;  // frames decoded but not yet taken
   std::uint32_t transitions_sent_ = 0, transitions_done_ = 0;
   LinkTiming timing_{};
+  int expected_refusals_ = 0;
+  std::vector<std::string> refusals_;
   bool running_ = false;
 };
 

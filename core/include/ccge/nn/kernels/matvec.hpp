@@ -2,7 +2,8 @@
 // inference; and matvec2_bias, the same for two input columns at once (the CCGE decision
 // evaluates each critic at the policy's and the oracle's action). Four paths, chosen at
 // compile time:
-//  - Cortex-M4F/M7, float, Out % 8 == 0: the hand-scheduled kernel (kernels/cortex_m.hpp);
+//  - Cortex-M4F/M7, float, Out % 8 == 0: the hand-scheduled kernels (kernels/cortex_m.hpp),
+//    for two columns one that loads each weight once;
 //  - AVX-512, float, Out % 16 == 0 or Out == 8: intrinsics, fully unrolled over the inputs,
 //    two interleaved accumulator sets per 64-row block, the ReLU applied on the store when
 //    asked (kMatvecFusesRelu); eight outputs take two weight columns per 16-lane load. At
@@ -183,11 +184,19 @@ inline void matvec_bias(const T* w, const T* b, const T* x, T* y) noexcept {
 
 // Two columns: Y = W X + b 1^T with X = [x0 x1] (In x 2 column-major) and Y (Out x 2). On
 // SIMD hosts with 16 or more outputs each weight column is loaded once for both inputs (two
-// independent FMA chains per load); elsewhere it is two batch-1 products. Measured with
+// independent FMA chains per load), and so on Cortex-M4F/M7 with Out % 8 == 0 (the two-column
+// kernel of kernels/cortex_m.hpp: 1.14 instructions per multiply-accumulate at 128 x 128
+// against 1.24 for two batch-1 passes); elsewhere it is two batch-1 products. Measured with
 // AVX-512: 64x64 in 113 ns against 2 x 69, 64x28 in 50 against 2 x 31.
 template <typename T, int Out, int In, bool Relu = false>
 inline void matvec2_bias(const T* w, const T* b, const T* x, T* y) noexcept {
   static_assert(!Relu || kMatvecFusesRelu<T, Out, In>, "no fused ReLU for this shape");
+#if CCGE_NN_CORTEX_M_KERNELS
+  if constexpr (std::is_same_v<T, float> && Out % 8 == 0) {
+    cortex_m::matvec2_bias<Out, In>(w, b, x, y);
+    return;
+  }
+#endif
 #if defined(__AVX512F__)
   if constexpr (std::is_same_v<T, float> && Out % 16 == 0) {
     detail::matvec_blocks_avx512<2, Out, In, Relu>(w, b, x, y);

@@ -1,17 +1,19 @@
 #!/usr/bin/env bash
-# Sets up, builds and runs every test: host Release (portable and -march=native), host
-# ASan+UBSan, ThreadSanitizer (the lock-free runtime tests), the libFuzzer targets of the
-# loaders (their committed inputs, then a bounded run each), and the firmware tests
-# for Cortex-M7 and Cortex-M4 under QEMU. Also checks formatting. Exits non-zero on any
-# failure. Usage: scripts/test.sh [preset...]   (default: all of them)
+# Sets up, builds and runs every test: host Release -march=native, host ASan+UBSan (the
+# portable build: no -march, so the kernels' portable paths), ThreadSanitizer (the lock-free
+# runtime tests), the libFuzzer targets of the loaders (their committed inputs, then a bounded
+# run each), and the firmware tests for Cortex-M7 and Cortex-M4 under QEMU. Also checks
+# formatting. Exits non-zero on any failure. Usage: scripts/test.sh [preset...] (default:
+# those; `release`, the portable optimised build, runs the same tests: scripts/test.sh release)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 bash scripts/setup.sh --tests
 
 presets=("$@")
-# release-native runs the same tests through the SIMD kernels of this machine (AVX-512 here).
-if [ ${#presets[@]} -eq 0 ]; then presets=(release release-native asan tsan fuzz cortex-m7 cortex-m4); fi
+# release-native runs the tests through the SIMD kernels of this machine (AVX-512 here), asan
+# through the portable ones.
+if [ ${#presets[@]} -eq 0 ]; then presets=(release-native asan tsan fuzz cortex-m7 cortex-m4); fi
 
 bash scripts/check-format.sh
 

@@ -209,7 +209,7 @@ if(CCGE_SYSTEM_PYTHON)
   add_test(NAME ccge_train_resume_checkpoint_format_1
     COMMAND ${CCGE_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/checkpoint_format_1.py
             $<TARGET_FILE:ccge> ${PROJECT_SOURCE_DIR}/tests/data/checkpoint-format-1
-            ${_train_dir}/checkpoint-format-1)
+            ${_train_dir}/checkpoint-format-1 $<$<NOT:$<BOOL:${CCGE_NATIVE}>>:--exact-continuation>)
   set_tests_properties(ccge_train_resume_checkpoint_format_1 PROPERTIES
     PASS_REGULAR_EXPRESSION "checkpoint format 1: .*PASS")
   # Which runs the plot draws as one curve, on hand-made runs.

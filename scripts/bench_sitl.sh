@@ -73,11 +73,11 @@ for c in "${cpus[@]}"; do
   image=$(image_of "$c")
   run=$out/counts-$c
   echo "=== $c: $steps locked steps (learning from 500), evaluations every 1000 (3 episodes)"
-  "$ccge_bin" sitl --firmware "$image" --machine "$(machine_of "$c")" --steps "$steps" \
+  "$ccge_bin" sitl --overwrite --firmware "$image" --machine "$(machine_of "$c")" --steps "$steps" \
     --learning-starts 500 --eval-every 1000 --eval-episodes 3 --seed 1 --timeout 300 \
     --out "$run" | tail -4
   # Free mode, for the update rate the background reaches beside host-driven control steps.
-  "$ccge_bin" sitl --firmware "$image" --machine "$(machine_of "$c")" --mode free --steps 1000 \
+  "$ccge_bin" sitl --overwrite --firmware "$image" --machine "$(machine_of "$c")" --mode free --steps 1000 \
     --learning-starts 200 --eval-every 0 --seed 1 --timeout 300 --out "$run-free" | tail -2
 done
 
@@ -163,7 +163,7 @@ if [ -n "$learning" ]; then
     for target in qemu host; do
       dir=$out/learn-$target-seed$seed
       echo "=== learning: $target, seed $seed, $learning_steps steps"
-      "$ccge_bin" sitl --target "$target" --firmware "$image" --steps "$learning_steps" \
+      "$ccge_bin" sitl --overwrite --target "$target" --firmware "$image" --steps "$learning_steps" \
         --eval-every 1000 --eval-episodes 5 --seed "$seed" --timeout 600 --out "$dir" | tail -3
     done
   done

@@ -307,11 +307,22 @@ endif()
 # on); sitl_host_gone goes silent after 40 steps and requires the target's host-gone exit (20).
 add_test(NAME sitl_smoke
   COMMAND ccge sitl --firmware ${_sitl_image} --skip-if-missing --steps 300 --eval-every 150
-          --eval-episodes 2 --learning-starts 100 --seed 1 --timeout 120 --inject-bad-frames
+          --eval-episodes 2 --learning-starts 100 --seed 1 --timeout 120 --inject-bad-frames --overwrite
           --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-smoke)
 add_test(NAME sitl_host_gone
   COMMAND ccge sitl --firmware ${_sitl_image} --skip-if-missing --steps 40 --eval-every 0
-          --learning-starts 100 --abandon --target-timeout 3 --timeout 60
+          --learning-starts 100 --abandon --target-timeout 3 --timeout 60 --overwrite
           --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-host-gone)
+# The in-process reference (--target host: no image needed) writes a run; a second `ccge sitl`
+# into the same directory is refused without --overwrite.
+add_test(NAME sitl_host_reference
+  COMMAND ccge sitl --target host --steps 200 --eval-every 100 --eval-episodes 1
+          --learning-starts 100 --seed 1 --overwrite --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-host-ref)
+set_tests_properties(sitl_host_reference PROPERTIES FIXTURES_SETUP sitl_run_dir
+  PASS_REGULAR_EXPRESSION "ccge sitl: PASS")
+add_test(NAME sitl_refuses_a_run_directory
+  COMMAND ccge sitl --target host --steps 200 --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-host-ref)
+set_tests_properties(sitl_refuses_a_run_directory PROPERTIES FIXTURES_REQUIRED sitl_run_dir
+  PASS_REGULAR_EXPRESSION "already holds a run \\(eval.csv\\)")
 set_tests_properties(sitl_smoke sitl_host_gone PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900
   LABELS sitl PASS_REGULAR_EXPRESSION "ccge sitl: PASS" SKIP_REGULAR_EXPRESSION "ccge sitl: SKIPPED")

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "../evaluation.hpp"
+#include "../run_files.hpp"
 #include "ccge/control/quadx_oracle.hpp"
 #include "ccge/nn/serialize.hpp"
 #include "ccge/rl/onboard.hpp"
@@ -83,6 +84,7 @@ struct Options {
   bool inject_bad_frames = false;  // damaged frames at the start: counted, never acted on
   bool abandon = false;            // go silent at the end: the target must stop with 20
   double target_timeout_s = 0;     // the target's host-gone timeout (0: as --timeout)
+  bool overwrite = false;          // move a run already in `out` aside first
 };
 
 // --- the in-process reference (same interface as SitlTarget) ---------------------------------
@@ -596,6 +598,9 @@ CLI::App* add_sitl_command(CLI::App& parent) {
   app.add_option("--timeout", o.timeout_s, "seconds to wait for any reply");
   app.add_flag("--inject-bad-frames", o.inject_bad_frames,
                "send garbage and damaged frames first: the target must count and ignore them");
+  app.add_flag("--overwrite", o.overwrite,
+               "move a run --out already holds to DIR.replaced-N first (without it such a "
+               "directory is refused)");
   app.add_flag("--abandon", o.abandon,
                "go silent at the end instead of Bye: the target must stop with 20 (host gone)");
   app.add_option("--target-timeout", o.target_timeout_s,
@@ -644,6 +649,26 @@ int run_sitl() {
     std::fprintf(stderr, "ccge sitl: invalid setting: %s\n", e);
     return 2;
   }
+  // Never replace a run unasked: --overwrite moves it to DIR.replaced-N first, as ccge train's.
+  for (const char* name : {"eval.csv", "policy.bin"}) {
+    std::error_code ec;
+    if (!o.overwrite && std::filesystem::exists(o.out + "/" + name, ec)) {
+      std::fprintf(stderr,
+                   "ccge sitl: --out %s already holds a run (%s): give another directory, or "
+                   "--overwrite to move it to %s.replaced-N first\n",
+                   o.out.c_str(), name, o.out.c_str());
+      return 2;
+    }
+  }
+  if (o.overwrite) {
+    std::string moved_to;
+    if (std::string e = train::claim_for_new_run(o.out, true, &moved_to); !e.empty()) {
+      std::fprintf(stderr, "ccge sitl: %s\n", e.c_str());
+      return 2;
+    }
+    if (!moved_to.empty())
+      std::printf("ccge sitl: the earlier run moved to %s\n", moved_to.c_str());
+  }
   try {
     if (o.target == "host") {
       auto ref = std::make_unique<HostReference>();
@@ -659,6 +684,9 @@ int run_sitl() {
     SitlTarget target(so);
     return run(target, o, hello);
   } catch (const SitlError& e) {
+    std::fprintf(stderr, "ccge sitl: %s\n", e.what());
+    return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
     std::fprintf(stderr, "ccge sitl: %s\n", e.what());
     return 2;
   }

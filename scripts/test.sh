@@ -11,7 +11,7 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh --tests
 
 presets=("$@")
-# release-native runs the tests through the SIMD kernels of this machine (AVX-512 here), asan
+# release-native runs the tests through the SIMD kernels of this machine (AVX-512 where the CPU has it), asan
 # through the portable ones.
 if [ ${#presets[@]} -eq 0 ]; then presets=(release-native asan tsan fuzz cortex-m7 cortex-m4); fi
 

@@ -88,8 +88,10 @@ else()
   endif()
   add_subdirectory(sim)
   add_subdirectory(platform/host)
-  add_subdirectory(tests)
+  # Before the tests: Ninja starts the edges declared first, and bench_learner.cpp is the
+  # longest translation unit; started last it would leave the other cores idle at the end.
   if(CCGE_BUILD_BENCHMARKS)
     add_subdirectory(benchmarks)
   endif()
+  add_subdirectory(tests)
 endif()

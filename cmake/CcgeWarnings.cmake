@@ -4,7 +4,7 @@ set(CCGE_WARNING_FLAGS
   -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion -Wformat=2
   -Wimplicit-fallthrough
   # GCC 12 false positive inside Eigen 3.4's row-major GEMV tail loop (tiny fixed sizes).
-  -Wno-aggressive-loop-optimizations)
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-aggressive-loop-optimizations>)
 if(CCGE_WERROR)
   list(APPEND CCGE_WARNING_FLAGS -Werror)
 endif()

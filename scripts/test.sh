@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Sets up, builds and runs every test: host Release -march=native, host ASan+UBSan (the
+# Sets up, builds and runs every test: host Release -march=native, host ASan+UBSan (clang; the
 # portable build: no -march, so the kernels' portable paths), ThreadSanitizer (the lock-free
 # runtime tests), the libFuzzer targets of the loaders (their committed inputs, then a bounded
 # run each), and the firmware tests for Cortex-M7 and Cortex-M4 under QEMU. Also checks

@@ -43,13 +43,16 @@ ccge_add_test(test_sim_no_alloc test_sim_no_alloc.cpp counting_allocator.cpp)
 target_link_libraries(test_sim_no_alloc PRIVATE ccge::sim)
 
 # Learning end to end (SAC on Pendulum, CCGE vs SAC on QuadX-Hover, checkpoint-resume): a
-# minute or so in Release; label "learning".
+# minute or so in Release; label "learning". Not built under the sanitizers (the asan preset
+# leaves the label out: too slow instrumented, and the same code runs in its other tests).
+if(NOT CCGE_SANITIZE)
 add_executable(test_learning test_learning.cpp)
 target_link_libraries(test_learning PRIVATE ccge::core ccge::sim ccge::host ccge::host_runtime
   GTest::gtest GTest::gtest_main)
 ccge_target_warnings(test_learning)
 target_compile_options(test_learning PRIVATE -Wno-double-promotion)
 gtest_discover_tests(test_learning DISCOVERY_MODE PRE_TEST PROPERTIES LABELS learning)
+endif()
 
 # The two-core runtime: SPSC queue and parameter snapshot, single-threaded and under
 # concurrent stress, the host's thread placement and pacer, and two-core training; label

@@ -229,7 +229,8 @@ if(CCGE_SYSTEM_PYTHON)
   add_test(NAME ccge_kill_resume
     COMMAND ${CCGE_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/kill_resume.py
             $<TARGET_FILE:ccge> ${_train_dir}/kill-resume)
-  set_tests_properties(ccge_kill_resume PROPERTIES PASS_REGULAR_EXPRESSION "PASS" TIMEOUT 900)
+  set_tests_properties(ccge_kill_resume PROPERTIES PASS_REGULAR_EXPRESSION "PASS" TIMEOUT 900
+    LABELS uninstrumented)
   add_test(NAME ccge_disk_full
     COMMAND ${CCGE_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/disk_full.py
             $<TARGET_FILE:ccge> ${_train_dir}/disk-full)
@@ -256,10 +257,15 @@ if(CCGE_SYSTEM_PYTHON)
   add_test(NAME sweep_local
     COMMAND ${CCGE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/test_sweep_local.py
             $<TARGET_FILE:ccge>)
-  set_tests_properties(sweep_local PROPERTIES PROCESSORS 2 TIMEOUT 300)
+  set_tests_properties(sweep_local PROPERTIES PROCESSORS 2 TIMEOUT 300 LABELS uninstrumented)
   add_test(NAME sweep_slurm
     COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/test_sweep_slurm.sh $<TARGET_FILE:ccge>)
-  set_tests_properties(sweep_slurm PROPERTIES LABELS slurm PROCESSORS 2 TIMEOUT 300)
+  set_tests_properties(sweep_slurm PROPERTIES LABELS "slurm;uninstrumented" PROCESSORS 2
+    TIMEOUT 300)
+  # Label "uninstrumented": tests whose subject is the process around the C++ (kill -9 and
+  # resume, the sweep scripts locally and on Slurm, the statistics scripts). The asan preset
+  # leaves them out: the C++ they run is the same as the other ccge tests run instrumented.
+  set_property(TEST summarize_results stats APPEND PROPERTY LABELS uninstrumented)
 endif()
 
 # --- SITL: the host's end of the link to the learning firmware (src/sitl/) ------------------

@@ -16,9 +16,8 @@ set(CCGE_FUZZ_SANITIZERS "address,undefined" CACHE STRING
 
 find_package(nlohmann_json 3.10 REQUIRED)
 
-# clang's warnings: the project's set, without GCC's own.
+# clang's warnings: the project's set (GCC's own are generator expressions on GNU).
 set(_fuzz_warnings ${CCGE_WARNING_FLAGS})
-list(REMOVE_ITEM _fuzz_warnings -Wno-aggressive-loop-optimizations)
 set(_fuzz_compile -fsanitize=fuzzer-no-link,${CCGE_FUZZ_SANITIZERS} -fno-sanitize-recover=all
                   -fno-omit-frame-pointer)
 

@@ -3,7 +3,7 @@
 //
 // Contracts checked:
 //   - nothing escapes as an exception (the tool would abort), for any bytes;
-//   - a summary that is accepted is valid JSON (checked by parsing it again here) whose
+//   - a summary that is accepted is valid JSON (no NUL byte, and parsed again here) whose
 //     "config"."task" is a task the tool knows, returned as it is written, and whose
 //     "config"."observation_size", when present, is returned as exactly that positive integer;
 //   - a summary that is refused says why, and names the file.
@@ -34,6 +34,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (error.rfind(where, 0) != 0) ccge::fuzz::fail(kName, "a refusal does not name the file");
     return 0;
   }
+  // nlohmann-json stops at a NUL, so the parse below alone would not see text after one.
+  if (text.find('\0') != std::string_view::npos)
+    ccge::fuzz::fail(kName, "accepted text holds a NUL byte (not JSON)");
   const nlohmann::json j = nlohmann::json::parse(text.begin(), text.end(), nullptr, false);
   if (j.is_discarded() || !j.is_object()) ccge::fuzz::fail(kName, "accepted text is not JSON");
   const nlohmann::json& c = j.at("config");

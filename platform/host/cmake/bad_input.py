@@ -185,6 +185,8 @@ def check_summaries(ccge, work, d):
                 b'{"config": {"task": "pendulum", "observation_size": "3"}}',
                 b'{"config": {"task": "pendulum", "observation_size": -1}}',
                 b'{"config": {"task": "pendulum"}}', b'{"config": {"task": "hover"}}']
+    # A NUL after the document (nlohmann-json's lexer takes a NUL for the end of the input).
+    variants += [good + b"\x00", good.rstrip() + b"\x00", good + b"\x00{\"config\": 5}"]
     variants += [good[:n] for n in range(0, len(good), max(1, len(good) // 40))]
     for i in range(0, len(good), max(1, len(good) // 60)):
         for b in (b"\x00", b"}", b'"', b"\xff"):

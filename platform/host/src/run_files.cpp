@@ -204,6 +204,9 @@ std::string read_recorded_run(const std::string& policy_path, RecordedRun& out) 
 
 std::string parse_recorded_run(std::string_view text, const std::string& where, RecordedRun& out) {
   out = RecordedRun{};
+  // JSON text never holds a raw NUL (RFC 8259: not even in a string), and nlohmann-json's
+  // lexer takes one for the end of the input: "{...}\0garbage" would parse as "{...}".
+  if (text.find('\0') != std::string_view::npos) return where + " is not valid JSON (a NUL byte)";
   const nlohmann::json j = nlohmann::json::parse(text.begin(), text.end(), nullptr, false);
   if (j.is_discarded()) return where + " is not valid JSON";
   if (!j.is_object() || !j.contains("config") || !j["config"].is_object())

@@ -431,8 +431,8 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
     for (std::size_t k = 0; k < mine.size(); ++k) {
       double scale = 1e-3, diff = 0;
       for (int i = 0; i < kAct; ++i) {
-        const double t = target_actions[k][static_cast<std::size_t>(i)];
-        const double h = mine[k][static_cast<std::size_t>(i)];
+        const double t = static_cast<double>(target_actions[k][static_cast<std::size_t>(i)]);
+        const double h = static_cast<double>(mine[k][static_cast<std::size_t>(i)]);
         scale = std::max(scale, std::fabs(t));
         diff = std::max(diff, std::fabs(t - h));
       }

@@ -39,8 +39,12 @@ CONDITIONS = [
     ("unshifted", "the task as trained", []),
     ("wind", "steady wind 4 m/s along +y with gusts of std 1 m/s (1 s correlation)",
      ["--wind-speed", "4", "--wind-direction", "1.5708", "--gust-std", "1", "--gust-time-constant", "1"]),
+    ("strong-wind", "steady wind 8 m/s along +y with gusts of std 2 m/s (1 s correlation)",
+     ["--wind-speed", "8", "--wind-direction", "1.5708", "--gust-std", "2", "--gust-time-constant", "1"]),
     ("heavy", "mass and inertia x1.3", ["--mass-scale", "1.3", "--inertia-scale", "1.3"]),
+    ("heavier", "mass and inertia x1.6", ["--mass-scale", "1.6", "--inertia-scale", "1.6"]),
     ("weak-motor", "motor m0 at 70% thrust", ["--weak-motor", "0", "--weak-motor-thrust-scale", "0.7"]),
+    ("weaker-motor", "motor m0 at 50% thrust", ["--weak-motor", "0", "--weak-motor-thrust-scale", "0.5"]),
     ("sensor-noise", "observation noise: rates 0.2 rad/s, angles 0.03 rad, velocity 0.1 m/s, "
      "position 0.05 m", ["--noise-angular-velocity", "0.2", "--noise-euler", "0.03",
                          "--noise-linear-velocity", "0.1", "--noise-position", "0.05"]),

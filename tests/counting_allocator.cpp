@@ -11,9 +11,6 @@
 namespace {
 std::atomic<bool> g_counting{false};
 std::atomic<long> g_allocations{0};
-[[maybe_unused]] inline void note_allocation() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-}
 }  // namespace
 
 namespace ccge::test {
@@ -26,6 +23,12 @@ long CountAllocations::count() const { return g_allocations.load(); }
 }  // namespace ccge::test
 
 #if CCGE_COUNTING_ALLOCATOR
+namespace {
+inline void note_allocation() {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+}
+}  // namespace
+
 extern "C" {
 void* __libc_malloc(std::size_t);
 void* __libc_calloc(std::size_t, std::size_t);

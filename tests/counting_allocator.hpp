@@ -1,16 +1,10 @@
 // Counting allocations in the no-allocation tests (counting_allocator.cpp).
 #pragma once
 
-// ASan owns malloc; the Release and Debug builds count. GCC says so with
-// __SANITIZE_ADDRESS__, clang with __has_feature(address_sanitizer).
-#if defined(__SANITIZE_ADDRESS__)
-#define CCGE_COUNTING_ALLOCATOR 0
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define CCGE_COUNTING_ALLOCATOR 0
-#else
-#define CCGE_COUNTING_ALLOCATOR 1
-#endif
+#include "sanitizers.hpp"
+
+#if defined(CCGE_TEST_ASAN)
+#define CCGE_COUNTING_ALLOCATOR 0  // ASan owns malloc; the Release and Debug builds count
 #else
 #define CCGE_COUNTING_ALLOCATOR 1
 #endif

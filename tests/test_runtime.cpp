@@ -16,6 +16,7 @@
 
 #include "ccge/runtime/snapshot.hpp"
 #include "ccge/runtime/spsc_queue.hpp"
+#include "sanitizers.hpp"
 
 namespace {
 
@@ -23,7 +24,7 @@ using ccge::runtime::PollStatus;
 using ccge::runtime::Snapshot;
 using ccge::runtime::SpscQueue;
 
-#if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__)
+#if defined(CCGE_TEST_TSAN) || defined(CCGE_TEST_ASAN)
 constexpr bool kSanitized = true;  // instrumented memory accesses: scale the stress down
 #else
 constexpr bool kSanitized = false;

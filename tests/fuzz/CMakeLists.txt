@@ -16,8 +16,6 @@ set(CCGE_FUZZ_SANITIZERS "address,undefined" CACHE STRING
 
 find_package(nlohmann_json 3.10 REQUIRED)
 
-# clang's warnings: the project's set (GCC's own are generator expressions on GNU).
-set(_fuzz_warnings ${CCGE_WARNING_FLAGS})
 set(_fuzz_compile -fsanitize=fuzzer-no-link,${CCGE_FUZZ_SANITIZERS} -fno-sanitize-recover=all
                   -fno-omit-frame-pointer)
 
@@ -28,13 +26,13 @@ add_library(ccge_fuzz_host STATIC ${_host_src}/checkpoint.cpp ${_host_src}/run_s
 target_include_directories(ccge_fuzz_host PUBLIC ${_host_src}
   ${PROJECT_SOURCE_DIR}/platform/host/include)
 target_link_libraries(ccge_fuzz_host PUBLIC ccge::core nlohmann_json::nlohmann_json)
-target_compile_options(ccge_fuzz_host PRIVATE ${_fuzz_compile} ${_fuzz_warnings})
+target_compile_options(ccge_fuzz_host PRIVATE ${_fuzz_compile} ${CCGE_WARNING_FLAGS})
 
 # The small instantiations' learning, compiled once (fuzz_sizes.hpp).
 add_library(ccge_fuzz_small STATIC fuzz_sizes.cpp)
 target_include_directories(ccge_fuzz_small PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ccge_fuzz_small PUBLIC ccge::core)
-target_compile_options(ccge_fuzz_small PRIVATE ${_fuzz_compile} ${_fuzz_warnings})
+target_compile_options(ccge_fuzz_small PRIVATE ${_fuzz_compile} ${CCGE_WARNING_FLAGS})
 
 # ccge_add_fuzzer(<name> [HOST] [SMALL] [EXTRA <file>...]): fuzz_<name> from fuzz_<name>.cpp,
 # with its two ctests; HOST links the host tool's sources, SMALL the small instantiations'
@@ -51,7 +49,7 @@ function(ccge_add_fuzzer name)
   if(F_SMALL)
     target_link_libraries(${target} PRIVATE ccge_fuzz_small)
   endif()
-  target_compile_options(${target} PRIVATE ${_fuzz_compile} ${_fuzz_warnings})
+  target_compile_options(${target} PRIVATE ${_fuzz_compile} ${CCGE_WARNING_FLAGS})
   target_link_options(${target} PRIVATE -fsanitize=fuzzer,${CCGE_FUZZ_SANITIZERS})
   set(_args -DFUZZER=$<TARGET_FILE:${target}> -DNAME=${name}
             -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR})
@@ -88,7 +86,7 @@ endif()
 add_executable(make_fuzz_seeds make_fuzz_seeds.cpp)
 target_include_directories(make_fuzz_seeds PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(make_fuzz_seeds PRIVATE ccge_fuzz_host ccge_fuzz_small)
-target_compile_options(make_fuzz_seeds PRIVATE ${_fuzz_compile} ${_fuzz_warnings})
+target_compile_options(make_fuzz_seeds PRIVATE ${_fuzz_compile} ${CCGE_WARNING_FLAGS})
 target_link_options(make_fuzz_seeds PRIVATE -fsanitize=${CCGE_FUZZ_SANITIZERS})
 add_custom_target(fuzz_seeds
   COMMAND make_fuzz_seeds ${CMAKE_CURRENT_SOURCE_DIR}/corpus

@@ -210,6 +210,10 @@ TEST(GuardFile, TaskFieldsAndValuesAreChecked) {
     refresh_checksums(c, false);
     return c;
   };
+  // The wildcard kAnyGuardTask is no task: a file storing it would load for every task asked.
+  const Blob any = with_u32(32, ccge::rl::kAnyGuardTask);
+  EXPECT_EQ(ccge::rl::check_guard_file<SmallPolicy>(any.data(), any.size(), nullptr, 1234u),
+            GuardFileError::InvalidField);
   const Blob bad_u = with_u32(36, 3);  // no fourth uncertainty estimate
   EXPECT_EQ(ccge::rl::check_guard_file<SmallPolicy>(bad_u.data(), bad_u.size()),
             GuardFileError::InvalidField);
@@ -260,6 +264,9 @@ TEST(GuardFile, SaveRefusesTooSmallABufferAndFieldsLoadWouldRefuse) {
   EXPECT_EQ(ccge::rl::save_guard_file(*p, sample_info(), b.data(), b.size() - 1), 0u);
   GuardFileInfo bad = sample_info();
   bad.training_lambda = -1.0f;
+  EXPECT_EQ(ccge::rl::save_guard_file(*p, bad, b.data(), b.size()), 0u);
+  bad = sample_info();
+  bad.task = ccge::rl::kAnyGuardTask;
   EXPECT_EQ(ccge::rl::save_guard_file(*p, bad, b.data(), b.size()), 0u);
   bad = sample_info();
   bad.uncertainty = static_cast<Uncertainty>(7);

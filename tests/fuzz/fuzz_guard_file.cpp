@@ -5,8 +5,9 @@
 //   - check_guard_file and load_guard_file agree on every input;
 //   - a refused file leaves the policy (every parameter and offset) as it was;
 //   - a file that loads re-saves (with the header fields it returned) to exactly its bytes,
-//     its checksums are right (independent CRC-32), and its task check is exact: asked for
-//     the stored tag it loads, asked for another it is refused with TaskMismatch.
+//     its checksums are right (independent CRC-32), its task tag is not the reserved
+//     kAnyGuardTask, and its task check is exact: asked for the stored tag it loads, asked
+//     for another it is refused with TaskMismatch.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -67,10 +68,12 @@ struct Fixture {
     if (fuzz::bitwise_crc32(in, h - 4) != fuzz::get_u32(in + h - 4) ||
         fuzz::bitwise_crc32(in + h, size - h) != fuzz::get_u32(in + h - 8))
       fuzz::fail(kName, "a file with a wrong checksum loaded");
+    if (loaded.task == rl::kAnyGuardTask)
+      fuzz::fail(kName, "a file with the reserved task tag loaded");
+    std::uint32_t other = loaded.task ^ 1u;  // another tag, never the wildcard
+    if (other == rl::kAnyGuardTask) other ^= 2u;
     if (rl::check_guard_file<Policy>(in, size, nullptr, loaded.task) != GuardFileError::Ok ||
-        (loaded.task != rl::kAnyGuardTask &&
-         rl::check_guard_file<Policy>(in, size, nullptr, loaded.task ^ 1u) !=
-             GuardFileError::TaskMismatch))
+        rl::check_guard_file<Policy>(in, size, nullptr, other) != GuardFileError::TaskMismatch)
       fuzz::fail(kName, "the task check is not exact");
     policy.import_parameters(baseline.data());
   }

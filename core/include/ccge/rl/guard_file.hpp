@@ -10,11 +10,11 @@
 //   uncertainty offsets.
 //
 // The task tag is the caller's name for the task the guard was trained on (the host tool's
-// list; 0 when it has none): two tasks may have the same shapes (QuadX-Hover and Waypoints
-// observing one target are both 23 wide), so the shape alone cannot tell them apart. The
-// training lambda and q_epsilon are informational: the deploy-time settings default to them
-// (guard_settings()), and a guard may fly with others. The uncertainty estimate is not a
-// choice at deployment: the critics' U heads were trained for one of them.
+// list; 0 when it has none; kAnyGuardTask is reserved, no file stores it): two tasks may have the
+// same shapes (QuadX-Hover and Waypoints observing one target are both 23 wide), so the shape alone
+// cannot tell them apart. The training lambda and q_epsilon are informational: the deploy-time
+// settings default to them (guard_settings()), and a guard may fly with others. The uncertainty
+// estimate is not a choice at deployment: the critics' U heads were trained for one of them.
 //
 // load_guard_file() checks everything before it writes anything: magic, version, shapes,
 // the fields' ranges, the length, both checksums, the task (when asked) and every
@@ -49,7 +49,8 @@ enum class GuardFileError : std::uint8_t {
   CorruptHeader,       // header checksum mismatch
   ScalarMismatch,      // float file into a double guard or the reverse
   ShapeMismatch,       // observation, action, hidden, critics or parameter count differ
-  InvalidField,        // uncertainty estimate unknown, training lambda or q_epsilon out of range
+  InvalidField,        // task tag reserved, uncertainty estimate unknown, training lambda or
+                       // q_epsilon out of range
   TaskMismatch,        // trained on another task than the one asked for
   LengthMismatch,      // bytes after the payload
   CorruptPayload,      // payload checksum mismatch
@@ -123,7 +124,7 @@ constexpr std::uint32_t guard_shape_word(int i) noexcept {
 
 // The ranges load accepts (InvalidField otherwise).
 constexpr bool guard_info_valid(const GuardFileInfo& i) noexcept {
-  return static_cast<std::uint32_t>(i.uncertainty) <= 2 &&
+  return i.task != kAnyGuardTask && static_cast<std::uint32_t>(i.uncertainty) <= 2 &&
          (i.training_lambda >= 0.0f && i.training_lambda < 1e6f) &&
          (i.training_q_epsilon > 0.0f && i.training_q_epsilon < 1e6f);
 }

@@ -86,12 +86,10 @@ import csv, json, statistics, sys
 out, ipc, mhz, cpus = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), sys.argv[4:]
 hz = mhz * 1e6 * ipc  # instructions per second on the part, at the assumed IPC
 
-def kv(path):
-    d = {}
-    for line in open(path):
-        k, v = line.split()
-        d[k] = float(v)
-    return d
+def stats_and_timing(run):
+    """The target's Stats and the wall-time split from the run's summary.json."""
+    summary = json.load(open(run + "/summary.json"))
+    return summary["target_stats"], summary["timing"]
 
 def pct(xs, p):
     xs = sorted(xs)
@@ -100,7 +98,7 @@ def pct(xs, p):
 report = {"ipc": ipc, "mhz": mhz, "cpus": {}}
 for c in cpus:
     run = f"{out}/counts-{c}"
-    s, t = kv(run + "/stats.txt"), kv(run + "/timing.txt")
+    s, t = stats_and_timing(run)
     rows = list(csv.DictReader(open(run + "/steps.csv")))
     acted = lambda r: (int(r["flags"]) & 2) == 0
     train = [int(r["control_instructions"]) for r in rows if r["kind"] == "train" and acted(r)]
@@ -115,7 +113,7 @@ for c in cpus:
     updates_per_s = budget / (update + pickup)
     mips = s["update_instructions_total"] / t["learner_wait_s"] / 1e6 if t["learner_wait_s"] else 0
     control_emulation = s["control_instructions_total"] / (mips * 1e6) if mips else 0
-    free = kv(f"{run}-free/stats.txt")
+    free, _ = stats_and_timing(f"{run}-free")
     r = {
         "control_path_instructions": {"median": control, "p99": pct(train, 99), "max": max(train),
                                       "min": min(train)},

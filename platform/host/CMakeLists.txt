@@ -322,13 +322,21 @@ add_test(NAME sitl_host_gone
 # The in-process reference (--target host: no image needed) writes a run; a second `ccge sitl`
 # into the same directory is refused without --overwrite.
 add_test(NAME sitl_host_reference
-  COMMAND ccge sitl --target host --steps 200 --eval-every 100 --eval-episodes 1
+  COMMAND ccge sitl --target host --steps 2000 --eval-every 1000 --eval-episodes 1
           --learning-starts 100 --seed 1 --overwrite --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-host-ref)
 set_tests_properties(sitl_host_reference PROPERTIES FIXTURES_SETUP sitl_run_dir
   PASS_REGULAR_EXPRESSION "ccge sitl: PASS")
 add_test(NAME sitl_refuses_a_run_directory
   COMMAND ccge sitl --target host --steps 200 --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-host-ref)
 set_tests_properties(sitl_refuses_a_run_directory PROPERTIES FIXTURES_REQUIRED sitl_run_dir
-  PASS_REGULAR_EXPRESSION "already holds a run \\(eval.csv\\)")
+  PASS_REGULAR_EXPRESSION "already holds a run \\(summary.json\\)")
+# Its run directory is ccge train's (the Waypoints run's headers), and plot_learning.py draws it.
+if(CCGE_SYSTEM_PYTHON)
+  add_test(NAME sitl_run_files
+    COMMAND ${CCGE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/test_sitl_run_files.py
+            ${CMAKE_CURRENT_BINARY_DIR}/sitl-host-ref ${_train_dir}/waypoints)
+  set_tests_properties(sitl_run_files PROPERTIES FIXTURES_REQUIRED "sitl_run_dir;ccge_train_runs"
+    PASS_REGULAR_EXPRESSION "sitl run files: PASS")
+endif()
 set_tests_properties(sitl_smoke sitl_host_gone PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900
   LABELS sitl PASS_REGULAR_EXPRESSION "ccge sitl: PASS" SKIP_REGULAR_EXPRESSION "ccge sitl: SKIPPED")

@@ -252,4 +252,11 @@ double crash_rate(const Flown& f) {
 
 double mean_length(const Flown& f) { return mean_se(f.lengths).mean; }
 
+nlohmann::json flown_json(const Flown& f) {
+  const MeanSe t = mean_se(f.targets), r = mean_se(f.returns);
+  return {{"episodes", f.returns.size()}, {"mean_targets", t.mean}, {"se_targets", t.se},
+          {"mean_return", r.mean},        {"se_return", r.se},      {"crash_rate", crash_rate(f)},
+          {"mean_length", mean_length(f)}};
+}
+
 }  // namespace ccge::host::train

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "ccge_sim/quadx.hpp"
 #include "run_settings.hpp"
 #include "sized_guard.hpp"
@@ -56,5 +58,8 @@ MeanSe mean_se(const std::vector<double>& v);
 std::vector<double> paired_differences(const std::vector<double>& a, const std::vector<double>& b);
 double crash_rate(const Flown& f);
 double mean_length(const Flown& f);
+// summary.json's account of flights: episodes, mean and standard error of targets and return,
+// crash rate, mean length.
+nlohmann::json flown_json(const Flown& f);
 
 }  // namespace ccge::host::train

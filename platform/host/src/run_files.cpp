@@ -155,6 +155,9 @@ nlohmann::json fields_json(const S& s, std::initializer_list<const char*> skip =
 
 }  // namespace
 
+nlohmann::json learner_config_json(const rl::LearnerConfig& c) { return fields_json(c); }
+nlohmann::json training_config_json(const rl::TrainingConfig& c) { return fields_json(c); }
+
 nlohmann::json config_json(const RunSettings& s, const rl::LearnerConfig& learner,
                            float target_entropy, std::uint32_t replay_capacity,
                            int observation_size) {
@@ -162,8 +165,8 @@ nlohmann::json config_json(const RunSettings& s, const rl::LearnerConfig& learne
   for (const char* nested :
        {"learning_starts", "updates_per_step", "random_steps", "env_seed", "sample_seed"})
     config.erase(nested);
-  config["training"] = fields_json(s.training);
-  nlohmann::json l = fields_json(learner);
+  config["training"] = training_config_json(s.training);
+  nlohmann::json l = learner_config_json(learner);
   l["target_entropy"] = shortest(target_entropy);  // the value in use
   config["learner"] = l;
   // The learner's choices and lambda at the top level too: what a reader compares runs by.

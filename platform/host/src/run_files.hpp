@@ -59,6 +59,9 @@ nlohmann::json config_json(const RunSettings& settings, const rl::LearnerConfig&
                            float target_entropy, std::uint32_t replay_capacity,
                            int observation_size);
 nlohmann::json row_json(const EvalRow& row);
+// A learner's or a training loop's configuration: every field by its name (choices by name).
+nlohmann::json learner_config_json(const rl::LearnerConfig& c);
+nlohmann::json training_config_json(const rl::TrainingConfig& c);
 
 // summary.json beside a policy file: its task and observation size, or what is wrong with it
 // ("" and found false when there is none). A summary that is not valid JSON, or whose fields

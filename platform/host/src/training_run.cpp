@@ -35,13 +35,6 @@ std::string level_text(const Flown& f, bool targets) {
                  : format("return %.1f", mean_se(f.returns).mean);
 }
 
-nlohmann::json flown_json(const Flown& f) {
-  const MeanSe t = mean_se(f.targets), r = mean_se(f.returns);
-  return {{"episodes", f.returns.size()}, {"mean_targets", t.mean}, {"se_targets", t.se},
-          {"mean_return", r.mean},        {"se_return", r.se},      {"crash_rate", crash_rate(f)},
-          {"mean_length", mean_length(f)}};
-}
-
 // A policy against the oracle on the same episodes (the policy's episodes are the oracle's).
 struct Comparison {
   std::string label;  // "final policy", "best policy (step N)"

@@ -10,8 +10,15 @@
 // flown with the target's deterministic policy (the target acts, the host simulates). At the
 // end the target stops learning, one evaluation episode is flown again recording the target's
 // actions, its policy is fetched and loaded into rl::DeterministicPolicy here, and the host's
-// actions on the same observations must match to 1e-4 relative. Writes DIR/eval.csv,
-// DIR/policy.bin, DIR/stats.txt (the target's last Stats), DIR/timing.txt and DIR/qemu.log.
+// actions on the same observations must match to 1e-4 relative.
+//
+// The run directory holds what `ccge train` writes, in its formats (run_files.hpp), so that
+// scripts/plot_learning.py draws both on one plot: eval.csv, episodes.csv (training episodes),
+// summary.json (the configuration, the PID oracle on the same evaluation episodes, the last
+// evaluation, the target's Stats, where the wall time went, the policy check) and
+// policy.bin/.hpp (the target's final policy); besides them steps.csv (each control step's
+// instruction counts), policy_check.csv (target and host actions) and qemu.log. Every file is
+// written atomically.
 //
 // --target host runs the same onboard halves (ccge/rl/onboard.hpp) in this process in
 // lockstep, with the image's sizes: the reference the on-target learner is compared with.
@@ -25,12 +32,15 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <type_traits>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
+#include "../episodes.hpp"
 #include "../evaluation.hpp"
 #include "../run_files.hpp"
 #include "ccge/control/quadx_oracle.hpp"
@@ -38,6 +48,8 @@
 #include "ccge/rl/onboard.hpp"
 #include "ccge/rl/policy.hpp"
 #include "ccge/rng.hpp"
+#include "ccge_host/file_io.hpp"
+#include "ccge_host/policy_export.hpp"
 #include "ccge_sim/quadx_tasks.hpp"
 #include "sitl_command.hpp"
 #include "sitl_target.hpp"
@@ -46,6 +58,7 @@ namespace {
 
 namespace proto = ccge::link::sitl;
 namespace rl = ccge::rl;
+namespace train = ccge::host::train;
 using ccge::host::sitl::SitlError;
 using ccge::host::sitl::SitlOptions;
 using ccge::host::sitl::SitlTarget;
@@ -179,11 +192,13 @@ class HostReference {
 
 // --- the run -------------------------------------------------------------------------------
 
-// The actions of a deterministic policy of the image's hidden width on recorded observations.
+// The actions of a deterministic policy of the image's hidden width on recorded observations,
+// and the policy as a C++ header (policy.hpp).
 template <int H>
 bool host_actions(const std::vector<std::uint8_t>& blob,
                   const std::vector<std::array<float, kObs>>& observations,
-                  std::vector<std::array<float, kAct>>& actions, std::string& error) {
+                  std::vector<std::array<float, kAct>>& actions, std::string& header,
+                  std::string& error) {
   auto policy = std::make_unique<rl::DeterministicPolicy<float, kObs, kAct, H>>();
   const auto e = ccge::nn::load(policy->net(), blob.data(), blob.size());
   if (e != ccge::nn::LoadError::Ok) {
@@ -192,32 +207,26 @@ bool host_actions(const std::vector<std::uint8_t>& blob,
   }
   actions.clear();
   for (const auto& o : observations) actions.push_back(policy->act(o.data()));
+  ccge::host::PolicyHeaderOptions options;
+  options.source = "ccge sitl (the flight controller's final policy)";
+  header = ccge::host::policy_header(policy->net(), options);
   return true;
 }
 
 bool host_actions(int hidden, const std::vector<std::uint8_t>& blob,
                   const std::vector<std::array<float, kObs>>& observations,
-                  std::vector<std::array<float, kAct>>& actions, std::string& error) {
+                  std::vector<std::array<float, kAct>>& actions, std::string& header,
+                  std::string& error) {
   switch (hidden) {
-    case 16: return host_actions<16>(blob, observations, actions, error);
-    case 32: return host_actions<32>(blob, observations, actions, error);
-    case 48: return host_actions<48>(blob, observations, actions, error);
-    case 64: return host_actions<64>(blob, observations, actions, error);
+    case 16: return host_actions<16>(blob, observations, actions, header, error);
+    case 32: return host_actions<32>(blob, observations, actions, header, error);
+    case 48: return host_actions<48>(blob, observations, actions, header, error);
+    case 64: return host_actions<64>(blob, observations, actions, header, error);
     default:
       error = "no host policy of hidden width " + std::to_string(hidden) + " built in";
       return false;
   }
 }
-
-struct EvalRow {
-  long step = 0;
-  long episodes = 0;
-  double mean_return = 0, crash_rate = 0, mean_length = 0;
-  std::uint32_t updates = 0;
-  double guidance_ratio = 0;
-  std::uint32_t control_instructions_max = 0;
-  double wall_time_s = 0;
-};
 
 // Garbage and damaged frames ahead of the run, through the real link: the target must count
 // each (kInjectedBadFrames of them), act on none, and take the next good frame.
@@ -278,7 +287,6 @@ struct StepRecord {
 
 template <typename Target>
 int run(Target& target, const Options& o, const proto::Hello& hello) {
-  namespace fs = std::filesystem;
   const auto t_start = Clock::now();
   std::error_code dir_error;
   std::filesystem::create_directories(o.out, dir_error);
@@ -306,11 +314,22 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
     records.push_back(
         {kind, r.head.flags, r.head.control_instructions, r.head.pickup_instructions});
   };
-  std::vector<EvalRow> rows;
+  std::vector<train::EvalRow> rows;
   std::uint32_t last_decisions = 0, last_oracle = 0;
+  double eval_s = 0;  // wall time in evaluations
+  long last_step = 0;
+  double last_train_s = 0;
+
+  // The PID oracle on the evaluation episodes the target flies (summary.json's "oracle", the
+  // level scripts/plot_learning.py draws).
+  const train::Flown oracle = train::fly_oracle(train::TaskId::Hover, 0, o.eval_episodes);
+  std::printf(
+      "ccge sitl: the PID oracle on the %d evaluation episodes: return %.1f, crash %.0f%%\n",
+      o.eval_episodes, train::mean_se(oracle.returns).mean, 100.0 * train::crash_rate(oracle));
 
   auto evaluate = [&](long step, long episodes) {
-    double ret = 0, len = 0;
+    const auto eval_start = Clock::now();
+    double ret = 0, len = 0, targets = 0;
     int crashes = 0;
     for (int i = 0; i < o.eval_episodes; ++i) {
       bool first = true;
@@ -331,28 +350,50 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
       sim_s += seconds_since(t0) - wait;
       ret += e.episode_return;
       len += e.length;
+      targets += e.targets_reached;
       crashes += e.terminated ? 1 : 0;
     }
     const proto::Stats s = target.stats();
-    EvalRow row;
-    row.step = step;
-    row.episodes = episodes;
+    eval_s += seconds_since(eval_start);
+    // ccge train's columns; those the target does not report (supervised samples) stay 0.
+    train::EvalRow row;
+    row.step = static_cast<std::uint64_t>(step);
+    row.episodes = static_cast<std::uint64_t>(episodes);
     row.mean_return = ret / o.eval_episodes;
+    row.mean_targets = targets / o.eval_episodes;
     row.crash_rate = static_cast<double>(crashes) / o.eval_episodes;
     row.mean_length = len / o.eval_episodes;
-    row.updates = s.updates;
     const std::uint32_t d = s.decisions - last_decisions;
     row.guidance_ratio = d > 0 ? static_cast<double>(s.oracle_decisions - last_oracle) / d : 0.0;
     last_decisions = s.decisions;
     last_oracle = s.oracle_decisions;
-    row.control_instructions_max = s.control_instructions_max;
+    row.alpha = static_cast<double>(s.alpha);
+    row.entropy = static_cast<double>(s.entropy);
+    row.mean_q = static_cast<double>(s.mean_q);
+    row.mean_uncertainty = static_cast<double>(s.mean_uncertainty);
+    row.critic_loss = static_cast<double>(s.critic_loss);
+    row.uncertainty_loss = static_cast<double>(s.uncertainty_loss);
+    row.actor_loss = static_cast<double>(s.actor_loss);
+    row.updates = s.updates;
+    row.decisions = s.decisions;
+    row.oracle_decisions = s.oracle_decisions;
+    row.rejected_critic_steps = s.rejected_critic_steps;
+    row.rejected_actor_steps = s.rejected_actor_steps;
+    row.rejected_alpha_steps = s.rejected_alpha_steps;
+    row.rejected_observations = s.rejected_observations;
+    row.rejected_transitions = s.rejected_transitions;
     row.wall_time_s = seconds_since(t_start);
+    row.train_time_s = row.wall_time_s - eval_s;
+    const double interval = row.train_time_s - last_train_s;
+    row.steps_per_second = interval > 0 ? static_cast<double>(step - last_step) / interval : 0.0;
+    last_step = step;
+    last_train_s = row.train_time_s;
     rows.push_back(row);
     std::printf(
         "step %7ld/%ld  eval return %8.1f  crash %3.0f%%  length %5.1f  updates %7u  "
         "guided %4.1f%%  ctrl max %6u instr  %6.0f s\n",
-        step, o.steps, row.mean_return, 100.0 * row.crash_rate, row.mean_length, row.updates,
-        100.0 * row.guidance_ratio, row.control_instructions_max, row.wall_time_s);
+        step, o.steps, row.mean_return, 100.0 * row.crash_rate, row.mean_length, s.updates,
+        100.0 * row.guidance_ratio, s.control_instructions_max, row.wall_time_s);
     std::fflush(stdout);
   };
 
@@ -366,6 +407,8 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
   std::uint8_t flags = proto::kEpisodeStart;
   float reward = 0;
   std::uint32_t step_no = 0;
+  std::string episodes_csv = train::kEpisodesHeader;
+  rl::EpisodeSummary current;
   for (long taken = 0; taken < o.steps;) {
     const StepReply r = target.step(step_no++, flags, reward, obs.data());
     record('t', r);
@@ -384,6 +427,16 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
     const auto res = env.step(a);
     sim_s += seconds_since(t0);
     ++taken;
+    current.ret += static_cast<double>(res.reward);
+    ++current.length;
+    if ((r.head.flags & proto::kOracleExecuted) != 0) ++current.oracle_steps;
+    if (res.terminated || res.truncated) {
+      current.targets_reached = res.info.targets_reached;
+      current.terminated = res.terminated;
+      current.truncated = res.truncated;
+      episodes_csv += train::episode_row(static_cast<std::uint64_t>(taken), current);
+      current = {};
+    }
     obs = res.observation;
     reward = res.reward;
     flags = static_cast<std::uint8_t>((res.terminated ? proto::kTerminated : 0) |
@@ -414,9 +467,10 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
   }
   const std::vector<std::uint8_t> blob = target.fetch_policy();
   std::vector<std::array<float, kAct>> mine;
-  std::string error;
-  double worst = 0;
-  if (!host_actions(ack.hidden, blob, observations, mine, error)) {
+  std::string error, policy_hpp;
+  std::ostringstream check_file;
+  double worst = 0, worst_abs = 0;
+  if (!host_actions(ack.hidden, blob, observations, mine, policy_hpp, error)) {
     std::fprintf(stderr, "ccge sitl: %s\n", error.c_str());
     ++failures;
   } else {
@@ -424,8 +478,6 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
     // zero is the small difference of large terms in the last layer, where host and target
     // round differently (FMA contraction, summation order), so its own relative error says
     // nothing about the policy.
-    double worst_abs = 0;
-    std::ofstream check_file(o.out + "/policy_check.csv");
     check_file.precision(9);
     check_file << "index,target0,target1,target2,target3,host0,host1,host2,host3\n";
     for (std::size_t k = 0; k < mine.size(); ++k) {
@@ -470,58 +522,23 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
     exit_code = target.bye();
   }
 
-  // Files.
-  std::error_code ec;
-  fs::create_directories(o.out, ec);
-  {
-    std::ofstream f(o.out + "/eval.csv");
-    f << "step,episodes,mean_return,crash_rate,mean_length,updates,guidance_ratio,"
-         "control_instructions_max,wall_time_s\n";
-    for (const EvalRow& r : rows) {
-      char line[256];
-      std::snprintf(line, sizeof line, "%ld,%ld,%.9g,%.9g,%.9g,%u,%.9g,%u,%.3f\n", r.step,
-                    r.episodes, r.mean_return, r.crash_rate, r.mean_length, r.updates,
-                    r.guidance_ratio, r.control_instructions_max, r.wall_time_s);
-      f << line;
-    }
-  }
-  {
-    std::ofstream f(o.out + "/steps.csv");
-    f << "kind,flags,control_instructions,pickup_instructions\n";
-    for (const StepRecord& r : records)
-      f << (r.kind == 't' ? "train" : "eval") << "," << static_cast<unsigned>(r.flags) << ","
-        << r.control_instructions << "," << r.pickup_instructions << "\n";
-  }
-  {
-    std::ofstream f(o.out + "/policy.bin", std::ios::binary);
-    f.write(reinterpret_cast<const char*>(blob.data()), static_cast<std::streamsize>(blob.size()));
-  }
-  {
-    std::ofstream f(o.out + "/stats.txt");
-    proto::Stats copy = s;
-    for_each_field(copy, [&](const char* name, const auto& v) {
-      if constexpr (std::is_floating_point_v<std::remove_cvref_t<decltype(v)>>)
-        f << name << " " << static_cast<double>(v) << "\n";
-      else
-        f << name << " " << static_cast<unsigned long long>(v) << "\n";
-    });
-  }
   const double wall = seconds_since(t_start);
-  {
-    std::ofstream f(o.out + "/timing.txt");
-    f << "wall_s " << wall << "\nsim_s " << sim_s << "\n";
-    if constexpr (std::is_same_v<Target, SitlTarget>) {
-      const auto& t = target.timing();
-      f << "send_s " << t.send_s << "\naction_wait_s " << t.action_wait_s << "\nlearner_wait_s "
-        << t.learner_wait_s << "\nother_wait_s " << t.other_wait_s << "\nsteps " << t.steps
-        << "\nbytes_sent " << t.bytes_sent << "\nbytes_received " << t.bytes_received << "\n";
-      std::printf(
-          "ccge sitl: wall %.1f s: simulation %.1f s, waiting for Actions %.1f s, for "
-          "LearnerDone %.1f s, other replies %.1f s; %llu steps, %llu + %llu bytes\n",
-          wall, sim_s, t.action_wait_s, t.learner_wait_s, t.other_wait_s,
-          static_cast<unsigned long long>(t.steps), static_cast<unsigned long long>(t.bytes_sent),
-          static_cast<unsigned long long>(t.bytes_received));
-    }
+  nlohmann::json timing = {{"wall_s", wall}, {"sim_s", sim_s}, {"eval_s", eval_s}};
+  if constexpr (std::is_same_v<Target, SitlTarget>) {
+    const auto& t = target.timing();
+    timing.update({{"send_s", t.send_s},
+                   {"action_wait_s", t.action_wait_s},
+                   {"learner_wait_s", t.learner_wait_s},
+                   {"other_wait_s", t.other_wait_s},
+                   {"steps", t.steps},
+                   {"bytes_sent", t.bytes_sent},
+                   {"bytes_received", t.bytes_received}});
+    std::printf(
+        "ccge sitl: wall %.1f s: simulation %.1f s, waiting for Actions %.1f s, for "
+        "LearnerDone %.1f s, other replies %.1f s; %llu steps, %llu + %llu bytes\n",
+        wall, sim_s, t.action_wait_s, t.learner_wait_s, t.other_wait_s,
+        static_cast<unsigned long long>(t.steps), static_cast<unsigned long long>(t.bytes_sent),
+        static_cast<unsigned long long>(t.bytes_received));
   }
 
   // Checks of the run's counters.
@@ -557,6 +574,91 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
       static_cast<unsigned long long>(
           s.updates_measured > 0 ? s.update_instructions_total / s.updates_measured : 0),
       s.stack_bytes_used, s.stack_bytes, s.heap_requests, exit_code, o.out.c_str());
+
+  // The run directory (every file atomically).
+  std::string steps_csv = "kind,flags,control_instructions,pickup_instructions\n";
+  for (const StepRecord& r : records)
+    steps_csv += std::string(r.kind == 't' ? "train" : "eval") + "," +
+                 std::to_string(static_cast<unsigned>(r.flags)) + "," +
+                 std::to_string(r.control_instructions) + "," +
+                 std::to_string(r.pickup_instructions) + "\n";
+  nlohmann::json stats = nlohmann::json::object();
+  {
+    proto::Stats copy = s;
+    for_each_field(copy, [&](const char* name, const auto& v) {
+      if constexpr (std::is_floating_point_v<std::remove_cvref_t<decltype(v)>>)
+        stats[name] = std::isfinite(v) ? nlohmann::json(static_cast<double>(v)) : nullptr;
+      else
+        stats[name] = v;
+    });
+  }
+  nlohmann::json config = {
+      {"task", o.task},
+      {"algo", "ccge"},
+      {"uncertainty", rl::kUncertaintyNames[static_cast<int>(hello.learner.uncertainty)]},
+      {"oracle_use", rl::kOracleUseNames[static_cast<int>(hello.learner.oracle)]},
+      {"lambda", static_cast<double>(hello.learner.lambda)},
+      {"hidden", ack.hidden},
+      {"batch", ack.batch},
+      {"replay_capacity", ack.replay_slots},
+      {"observation_size", ack.observation_size},
+      {"seed", o.seed},
+      {"steps", o.steps},
+      {"eval_every", o.eval_every},
+      {"eval_episodes", o.eval_episodes},
+      {"mode", o.mode},
+      {"target", o.target},
+      {"machine", o.target == "qemu" ? o.machine : std::string()},
+      {"firmware", o.firmware},
+      {"learner", train::learner_config_json(hello.learner)},
+      {"training", train::training_config_json(hello.training)}};
+  nlohmann::json oracle_json = train::flown_json(oracle);
+  oracle_json["first_episode"] = 0;
+  nlohmann::json summary = {
+      {"tool", "ccge sitl"},
+      {"config", config},
+      {"oracle", oracle_json},  // the PID oracle on the evaluation episodes of eval.csv
+      {"last_evaluation", rows.empty() ? nlohmann::json(nullptr) : train::row_json(rows.back())},
+      {"target_stats", stats},
+      {"target_exit_code", exit_code},
+      {"timing", timing},
+      {"policy_check",
+       {{"observations", observations.size()},
+        {"worst_relative", worst},
+        {"worst_absolute", worst_abs},
+        {"tolerance", o.policy_tolerance}}},
+      {"checks_failed", failures},
+      {"paths",
+       {{"dir", o.out},
+        {"eval_csv", o.out + "/eval.csv"},
+        {"episodes_csv", o.out + "/episodes.csv"},
+        {"policy_bin", o.out + "/policy.bin"},
+        {"policy_hpp",
+         policy_hpp.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.out + "/policy.hpp")},
+        {"plot", "scripts/plot_learning.py " + o.out + "/learning.png " + o.out}}}};
+  struct File {
+    const char* name;
+    std::string bytes;
+  };
+  std::vector<File> files = {
+      {"eval.csv", train::eval_csv(rows)},
+      {"episodes.csv", episodes_csv},
+      {"steps.csv", steps_csv},
+      {"policy.bin", std::string(blob.begin(), blob.end())},
+  };
+  if (!policy_hpp.empty()) {  // the fetched policy loaded here
+    files.push_back({"policy.hpp", policy_hpp});
+    files.push_back({"policy_check.csv", check_file.str()});
+  }
+  files.push_back({"summary.json", summary.dump(2) + "\n"});  // last: the run is complete
+  for (const File& f : files)
+    if (std::string e = ccge::host::write_file_atomic(o.out + "/" + f.name, f.bytes); !e.empty()) {
+      std::fprintf(stderr, "ccge sitl: FAILED: %s\n", e.c_str());
+      ++failures;
+    }
+  std::printf(
+      "ccge sitl: the run is in %s; plot it with scripts/plot_learning.py %s/learning.png %s\n",
+      o.out.c_str(), o.out.c_str(), o.out.c_str());
   if (failures == 0) std::printf("ccge sitl: PASS\n");
   return failures == 0 ? 0 : 1;
 }
@@ -650,7 +752,7 @@ int run_sitl() {
     return 2;
   }
   // Never replace a run unasked: --overwrite moves it to DIR.replaced-N first, as ccge train's.
-  for (const char* name : {"eval.csv", "policy.bin"}) {
+  for (const char* name : {"summary.json", "eval.csv", "episodes.csv", "policy.bin"}) {
     std::error_code ec;
     if (!o.overwrite && std::filesystem::exists(o.out + "/" + name, ec)) {
       std::fprintf(stderr,

@@ -315,10 +315,7 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
         {kind, r.head.flags, r.head.control_instructions, r.head.pickup_instructions});
   };
   std::vector<train::EvalRow> rows;
-  std::uint32_t last_decisions = 0, last_oracle = 0;
   double eval_s = 0;  // wall time in evaluations
-  long last_step = 0;
-  double last_train_s = 0;
 
   // The PID oracle on the evaluation episodes the target flies (summary.json's "oracle", the
   // level scripts/plot_learning.py draws).
@@ -363,10 +360,11 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
     row.mean_targets = targets / o.eval_episodes;
     row.crash_rate = static_cast<double>(crashes) / o.eval_episodes;
     row.mean_length = len / o.eval_episodes;
-    const std::uint32_t d = s.decisions - last_decisions;
-    row.guidance_ratio = d > 0 ? static_cast<double>(s.oracle_decisions - last_oracle) / d : 0.0;
-    last_decisions = s.decisions;
-    last_oracle = s.oracle_decisions;
+    const train::EvalRow prev = rows.empty() ? train::EvalRow{} : rows.back();
+    // Since the previous evaluation, in the target's 32-bit counters.
+    const std::uint32_t d = s.decisions - static_cast<std::uint32_t>(prev.decisions);
+    const std::uint32_t od = s.oracle_decisions - static_cast<std::uint32_t>(prev.oracle_decisions);
+    row.guidance_ratio = d > 0 ? static_cast<double>(od) / d : 0.0;
     row.alpha = static_cast<double>(s.alpha);
     row.entropy = static_cast<double>(s.entropy);
     row.mean_q = static_cast<double>(s.mean_q);
@@ -384,10 +382,9 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
     row.rejected_transitions = s.rejected_transitions;
     row.wall_time_s = seconds_since(t_start);
     row.train_time_s = row.wall_time_s - eval_s;
-    const double interval = row.train_time_s - last_train_s;
-    row.steps_per_second = interval > 0 ? static_cast<double>(step - last_step) / interval : 0.0;
-    last_step = step;
-    last_train_s = row.train_time_s;
+    const double interval = row.train_time_s - prev.train_time_s;
+    row.steps_per_second =
+        interval > 0 ? static_cast<double>(row.step - prev.step) / interval : 0.0;
     rows.push_back(row);
     std::printf(
         "step %7ld/%ld  eval return %8.1f  crash %3.0f%%  length %5.1f  updates %7u  "

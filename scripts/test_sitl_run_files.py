@@ -2,8 +2,9 @@
 """Checks the run directory `ccge sitl` wrote (ctest: sitl_run_files) against what `ccge train`
 writes: eval.csv has ccge train's header and one row per evaluation, episodes.csv ccge train's
 header and the training episodes (their lengths add up to the steps taken), summary.json the
-fields scripts/plot_learning.py and readers of ccge train's summary use, policy.hpp the exported
-header; and plot_learning.py draws the run beside the oracle.
+fields scripts/plot_learning.py and readers of ccge train's summary use (and the learner flags
+the run was given), policy.hpp the exported header; and plot_learning.py draws the run beside the
+oracle.
 
 Usage: scripts/test_sitl_run_files.py SITL_RUN_DIR TRAIN_RUN_DIR
 (TRAIN_RUN_DIR: a `ccge train` run, whose eval.csv and episodes.csv headers are the reference.)
@@ -79,6 +80,13 @@ def main():
                 "observation_size", "seed", "training", "learner"):
         if key not in config:
             fail(f"summary.json's config has no {key}")
+    # sitl_host_reference gives --lambda 0.2 --critic-lr 0.0003: ccge train's flags reach the
+    # learner's configuration (the Hello the target validates).
+    learner = config["learner"]
+    if abs(learner["lambda"] - 0.2) > 1e-6 or abs(config["lambda"] - 0.2) > 1e-6:
+        fail(f"--lambda 0.2 is not the run's lambda ({learner['lambda']}, {config['lambda']})")
+    if abs(learner["critic_lr"] - 0.0003) > 1e-9:
+        fail(f"--critic-lr 0.0003 is not the run's critic_lr ({learner['critic_lr']})")
     if summary["timing"]["wall_s"] <= 0 or summary["checks_failed"] != 0:
         fail("summary.json's timing or checks")
     with open(os.path.join(run, "policy.hpp")) as f:

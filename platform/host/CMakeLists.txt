@@ -69,7 +69,7 @@ file(COPY_FILE ${CMAKE_CURRENT_BINARY_DIR}/sized/sized_table.inc.new
 add_executable(ccge src/main.cpp src/demo.cpp src/fly.cpp src/evaluate.cpp src/episodes.cpp
   src/train.cpp src/training_run.cpp src/run_files.cpp src/run_settings.cpp src/checkpoint.cpp
   src/console.cpp src/field_options.cpp src/signals.cpp src/sized_registry.cpp
-  src/sitl/sitl_run.cpp ${_sized_sources})
+  src/sitl/sitl_run.cpp src/sitl/sitl_policy.cpp ${_sized_sources})
 target_include_directories(ccge PRIVATE src ${CMAKE_CURRENT_BINARY_DIR}/sized)
 target_link_libraries(ccge PRIVATE ccge::host ccge::host_runtime ccge::sim ccge_sitl CLI11::CLI11
   nlohmann_json::nlohmann_json)
@@ -319,17 +319,28 @@ add_test(NAME sitl_host_gone
   COMMAND ccge sitl --firmware ${_sitl_image} --skip-if-missing --steps 40 --eval-every 0
           --learning-starts 100 --abandon --target-timeout 3 --timeout 60 --overwrite
           --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-host-gone)
-# The in-process reference (--target host: no image needed) writes a run; a second `ccge sitl`
-# into the same directory is refused without --overwrite.
+# The in-process reference (--target host: no image needed) writes a run, with two of `ccge
+# train`'s learner flags (sitl_run_files finds them in its summary.json); a second `ccge sitl`
+# into the same directory is refused without --overwrite; a bad learner flag is refused by
+# name; `ccge eval` flies the policy it fetched (the image's width, not a trained size).
 add_test(NAME sitl_host_reference
   COMMAND ccge sitl --target host --steps 2000 --eval-every 1000 --eval-episodes 1
-          --learning-starts 100 --seed 1 --overwrite --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-host-ref)
+          --learning-starts 100 --seed 1 --lambda 0.2 --critic-lr 0.0003 --overwrite
+          --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-host-ref)
 set_tests_properties(sitl_host_reference PROPERTIES FIXTURES_SETUP sitl_run_dir
   PASS_REGULAR_EXPRESSION "ccge sitl: PASS")
 add_test(NAME sitl_refuses_a_run_directory
   COMMAND ccge sitl --target host --steps 200 --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-host-ref)
 set_tests_properties(sitl_refuses_a_run_directory PROPERTIES FIXTURES_REQUIRED sitl_run_dir
   PASS_REGULAR_EXPRESSION "already holds a run \\(summary.json\\)")
+add_test(NAME sitl_refuses_a_bad_learner_flag
+  COMMAND ccge sitl --target host --steps 200 --lambda "" --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-bad-flag)
+set_tests_properties(sitl_refuses_a_bad_learner_flag PROPERTIES
+  PASS_REGULAR_EXPRESSION "--lambda '': a number is required")
+add_test(NAME sitl_policy_evaluates
+  COMMAND ccge eval --task hover --policy ${CMAKE_CURRENT_BINARY_DIR}/sitl-host-ref --episodes 2)
+set_tests_properties(sitl_policy_evaluates PROPERTIES FIXTURES_REQUIRED sitl_run_dir
+  PASS_REGULAR_EXPRESSION "policy.bin \\(hover, hidden 32\\), 2 evaluation episodes")
 # Its run directory is ccge train's (the Waypoints run's headers), and plot_learning.py draws it.
 if(CCGE_SYSTEM_PYTHON)
   add_test(NAME sitl_run_files

@@ -338,7 +338,7 @@ int run_eval(const CLI::App&) {
       }();
       shape = std::string("not a ") + train::task_name(task) + " policy (observation " +
               std::to_string(env_sizes.first) + ", action " + std::to_string(env_sizes.second) +
-              ", hidden " + train::supported_hidden_text(task) + "): " + why;
+              ", hidden " + train::policy_hidden_text(task) + "): " + why;
       if (task == train::TaskId::Waypoints)
         shape += "; this ccge's Waypoints learner observes " +
                  std::to_string(train::kWaypointsObservedTargets) +

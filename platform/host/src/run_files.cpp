@@ -28,13 +28,18 @@ RunPaths::RunPaths(const std::string& d)
       guard_hpp(d + "/guard.hpp"),
       plot(d + "/learning.png") {}
 
-std::string claim_for_new_run(const std::string& dir, bool overwrite, std::string* moved_to) {
+std::string first_run_file(const std::string& dir) {
   std::error_code ec;
   const RunPaths p(dir);
-  bool holds_run = false;
   for (const std::string& f :
        {p.checkpoint, p.summary, p.eval_csv, p.episodes_csv, p.policy_bin, p.best_policy_bin})
-    holds_run = holds_run || fs::exists(fs::symlink_status(f, ec));
+    if (fs::exists(fs::symlink_status(f, ec))) return fs::path(f).filename().string();
+  return {};
+}
+
+std::string claim_for_new_run(const std::string& dir, bool overwrite, std::string* moved_to) {
+  std::error_code ec;
+  const bool holds_run = !first_run_file(dir).empty();
   if (holds_run && !overwrite)
     return "'" + dir +
            "' holds a run; refusing to replace it. Continue it with `ccge train --resume " + dir +

@@ -32,6 +32,10 @@ struct RunPaths {
 // The largest summary.json this ccge reads (a long run's is tens of KB).
 inline constexpr std::uint64_t kMaxSummaryBytes = 16u << 20;
 
+// The name of the first run file dir holds (checkpoint.bin, summary.json, eval.csv,
+// episodes.csv, policy.bin, best_policy.bin; a dangling link counts), or "" when it holds none.
+std::string first_run_file(const std::string& dir);
+
 // Whether a new run may be started in dir. A directory that holds a run (any of its files) is
 // refused unless overwrite is set; then the old run is first moved to DIR.replaced-N (the first
 // free N), never deleted. Creates dir. Returns "" or the reason (with the ways forward);

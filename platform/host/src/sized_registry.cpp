@@ -8,6 +8,7 @@
 #include "ccge/nn/serialize.hpp"
 #include "sized_guard.hpp"
 #include "sized_run.hpp"
+#include "sizes.hpp"
 
 namespace ccge::host::train {
 
@@ -19,6 +20,10 @@ namespace ccge::host::train {
                                          rl::GuardFileError& error);
 #include "sized_table.inc"
 #undef CCGE_SIZED
+
+// sitl/sitl_policy.cpp: the SITL image's QuadX-Hover policy.
+std::unique_ptr<SizedPolicy> make_sitl_policy(const std::vector<std::uint8_t>& blob,
+                                              nn::LoadError& error);
 
 namespace {
 
@@ -36,6 +41,26 @@ constexpr Sized kSized[] = {
 #include "sized_table.inc"
 #undef CCGE_SIZED
 };
+
+// Policies `ccge eval` flies beyond the trained sizes' (no learner of their sizes is built).
+struct PolicyOnly {
+  TaskId task;
+  int hidden;
+  std::unique_ptr<SizedPolicy> (*make_policy)(const std::vector<std::uint8_t>&, nn::LoadError&);
+};
+constexpr PolicyOnly kPolicyOnly[] = {{TaskId::Hover, kSitlHidden, &make_sitl_policy}};
+
+// The policy factories of `task`, one per hidden width.
+std::vector<PolicyOnly> policy_widths(TaskId task) {
+  std::vector<PolicyOnly> widths;
+  std::set<int> seen;
+  for (const Sized& s : kSized)
+    if (s.task == task && seen.insert(s.hidden).second)
+      widths.push_back({s.task, s.hidden, s.make_policy});
+  for (const PolicyOnly& p : kPolicyOnly)
+    if (p.task == task && seen.insert(p.hidden).second) widths.push_back(p);
+  return widths;
+}
 
 }  // namespace
 
@@ -70,11 +95,17 @@ std::string supported_hidden_text(TaskId task) {
   return text;
 }
 
+std::string policy_hidden_text(TaskId task) {
+  std::set<int> widths;
+  for (const PolicyOnly& p : policy_widths(task)) widths.insert(p.hidden);
+  std::string text;
+  for (int h : widths) text += (text.empty() ? "" : ", ") + std::to_string(h);
+  return text;
+}
+
 std::unique_ptr<SizedPolicy> make_sized_policy(TaskId task, const std::vector<std::uint8_t>& blob,
                                                std::string& error) {
-  std::set<int> tried;
-  for (const Sized& s : kSized) {
-    if (s.task != task || !tried.insert(s.hidden).second) continue;
+  for (const PolicyOnly& s : policy_widths(task)) {
     nn::LoadError e = nn::LoadError::Ok;
     if (auto p = s.make_policy(blob, e)) return p;
     if (e != nn::LoadError::ShapeMismatch) {

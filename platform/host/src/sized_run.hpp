@@ -179,11 +179,14 @@ bool sizes_supported(TaskId task, int hidden, int batch);
 // "64/64, 128/256" (hidden/batch), as built.
 std::string supported_sizes_text();
 
-// The policy in `blob` for `task` at any hidden width this ccge was built with: the policy,
-// or null with `error` saying why (a corrupt blob, or a shape of no supported width).
+// The policy in `blob` for `task` at any hidden width this ccge was built with (the trained
+// sizes', and for QuadX-Hover the SITL image's, sizes.hpp): the policy, or null with `error`
+// saying why (a corrupt blob, or a shape of no supported width).
 std::unique_ptr<SizedPolicy> make_sized_policy(TaskId task, const std::vector<std::uint8_t>& blob,
                                                std::string& error);
-// "64, 128": the hidden widths of the policies of `task`.
+// "64, 128": the hidden widths `task` is trained at (its learners and guards).
 std::string supported_hidden_text(TaskId task);
+// "32, 64": the hidden widths of the policies of `task` make_sized_policy loads.
+std::string policy_hidden_text(TaskId task);
 
 }  // namespace ccge::host::train

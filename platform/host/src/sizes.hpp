@@ -15,4 +15,9 @@ namespace ccge::host::train {
 // refused.
 inline constexpr int kReplayCapacity = 500000;
 
+// The SITL firmware image's learner (platform/cortex-m/sitl/sitl_image.hpp; the image refuses
+// a Hello with other sizes): `ccge sitl --target host` runs it in process, and `ccge eval`
+// flies the QuadX-Hover policy of this width that `ccge sitl` fetches from the target.
+inline constexpr int kSitlHidden = 32, kSitlBatch = 32, kSitlReplaySlots = 2064;
+
 }  // namespace ccge::host::train

@@ -2,8 +2,11 @@
 // under QEMU (software in the loop), with evaluations on `ccge train`'s evaluation episodes.
 //
 //   ccge sitl --firmware fw_sitl.elf --steps N [--eval-every K] [--eval-episodes E] [--seed S]
-//             [--mode locked|free] [--out DIR] [--learning-starts L] [--updates-per-step U]
-//             [--target qemu|host]
+//             [--mode locked|free] [--out DIR] [--target qemu|host] [learner and training flags]
+//
+// The learner's and the loop's settings are `ccge train`'s flags, from the same field lists
+// (--lambda, --actor-lr, --learning-starts, ...), with `ccge train --task hover`'s defaults;
+// they travel to the target in the Hello, which validates them again.
 //
 // Each training step sends the observation, the reward and the episode flags and flies the
 // action the target returns; every K training steps E deterministic evaluation episodes are
@@ -42,7 +45,9 @@
 
 #include "../episodes.hpp"
 #include "../evaluation.hpp"
+#include "../field_options.hpp"
 #include "../run_files.hpp"
+#include "../sizes.hpp"
 #include "ccge/control/quadx_oracle.hpp"
 #include "ccge/nn/serialize.hpp"
 #include "ccge/rl/onboard.hpp"
@@ -67,9 +72,8 @@ using Clock = std::chrono::steady_clock;
 
 constexpr int kObs = ccge::sim::QuadXHover::kObservationSize;
 constexpr int kAct = ccge::sim::QuadXHover::kActionSize;
-// The firmware image's sizes (platform/cortex-m/sitl/sitl_image.hpp), for --target host and the
-// default Hello; the image refuses a Hello with others.
-constexpr int kImageHidden = 32, kImageBatch = 32, kImageSlots = 2064;
+constexpr int kImageHidden = train::kSitlHidden, kImageBatch = train::kSitlBatch,
+              kImageSlots = train::kSitlReplaySlots;
 
 double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
@@ -87,9 +91,9 @@ struct Options {
   long eval_every = 500;
   int eval_episodes = 3;
   std::uint64_t seed = 1;
-  int learning_starts = 1000;
-  int updates_per_step = 1;
-  int random_steps = 0;
+  rl::LearnerConfig learner;    // `ccge train`'s learner flags (FieldOptions)
+  rl::TrainingConfig training;  // and its loop flags but the derived seeds
+  std::unique_ptr<ccge::host::FieldOptions> fields;
   int hidden = kImageHidden, batch = kImageBatch;
   double timeout_s = 60.0;
   double policy_tolerance = 1e-4;
@@ -689,9 +693,10 @@ CLI::App* add_sitl_command(CLI::App& parent) {
   app.add_option("--eval-episodes", o.eval_episodes, "episodes per evaluation")
       ->check(CLI::PositiveNumber);
   app.add_option("--seed", o.seed, "seed of the learner, the episodes and the sampling");
-  app.add_option("--learning-starts", o.learning_starts, "transitions before the first update");
-  app.add_option("--updates-per-step", o.updates_per_step, "locked mode: updates per step");
-  app.add_option("--random-steps", o.random_steps, "first steps act uniformly at random");
+  o.fields = std::make_unique<FieldOptions>(app);
+  o.fields->add(o.learner, {"seed", "target_entropy_is_default", "actor_loss"});
+  o.fields->add(o.training, {"env_seed", "sample_seed"});
+  app.get_option("--target-entropy")->default_str("-dim(A)");
   app.add_option("--hidden", o.hidden, "the image's hidden width");
   app.add_option("--batch", o.batch, "the image's batch");
   app.add_option("--timeout", o.timeout_s, "seconds to wait for any reply");
@@ -711,6 +716,14 @@ CLI::App* add_sitl_command(CLI::App& parent) {
 
 int run_sitl() {
   Options& o = sitl_options;
+  if (std::string e = o.fields->apply(); !e.empty()) {
+    std::fprintf(stderr, "ccge sitl: %s\n", e.c_str());
+    return 2;
+  }
+  if (o.learner.oracle == rl::OracleUse::Off) {
+    std::fprintf(stderr, "ccge sitl: --oracle-use off is plain SAC: the image learns CCGE\n");
+    return 2;
+  }
   if (o.target == "qemu" && o.firmware.empty()) {
     std::fprintf(stderr, "ccge sitl: --firmware is required with --target qemu\n");
     return 2;
@@ -738,26 +751,27 @@ int run_sitl() {
       static_cast<std::uint32_t>(std::max(1.0, o.target_timeout_s) * 1000.0);
   // Seeds derived from --seed as `ccge train` derives them.
   hello.head.acting_seed = rl::episode_seed(o.seed, 0xAC);
+  hello.learner = o.learner;
+  hello.learner.target_entropy_is_default = !o.fields->given("target_entropy");
   hello.learner.seed = o.seed;
-  hello.training.learning_starts = o.learning_starts;
-  hello.training.updates_per_step = o.updates_per_step;
-  hello.training.random_steps = o.random_steps;
+  hello.training = o.training;
   hello.training.env_seed = rl::episode_seed(o.seed, 0xE5);
   hello.training.sample_seed = rl::episode_seed(o.seed, 0x5A);
+  if (const char* e = hello.learner.error()) {
+    std::fprintf(stderr, "ccge sitl: invalid learner setting %s\n", e);
+    return 2;
+  }
   if (const char* e = hello.training.error()) {
-    std::fprintf(stderr, "ccge sitl: invalid setting: %s\n", e);
+    std::fprintf(stderr, "ccge sitl: invalid training setting %s\n", e);
     return 2;
   }
   // Never replace a run unasked: --overwrite moves it to DIR.replaced-N first, as ccge train's.
-  for (const char* name : {"summary.json", "eval.csv", "episodes.csv", "policy.bin"}) {
-    std::error_code ec;
-    if (!o.overwrite && std::filesystem::exists(o.out + "/" + name, ec)) {
-      std::fprintf(stderr,
-                   "ccge sitl: --out %s already holds a run (%s): give another directory, or "
-                   "--overwrite to move it to %s.replaced-N first\n",
-                   o.out.c_str(), name, o.out.c_str());
-      return 2;
-    }
+  if (const std::string held = train::first_run_file(o.out); !held.empty() && !o.overwrite) {
+    std::fprintf(stderr,
+                 "ccge sitl: --out %s already holds a run (%s): give another directory, or "
+                 "--overwrite to move it to %s.replaced-N first\n",
+                 o.out.c_str(), held.c_str(), o.out.c_str());
+    return 2;
   }
   if (o.overwrite) {
     std::string moved_to;

@@ -8,12 +8,14 @@
 #
 # With --learning SEEDS, also the learning comparison: the on-target learner (locked mode)
 # against the same onboard halves run on the host in process (ccge sitl --target host: the same
-# sizes, replay, schedule and seeds), --learning-steps each, evaluated every 1000 steps on
-# `ccge train`'s evaluation episodes.
+# sizes, replay, schedule and seeds), --learning-steps each, evaluated every --learning-eval-every
+# steps on --learning-eval-episodes of `ccge train`'s evaluation episodes (QuadX-Hover's all start
+# from the same state, so one episode is the mean of any number), and the table of both: the mean
+# return over each half of the run, the evaluations flown without a crash, the last one.
 #
 # Usage: scripts/bench_sitl.sh [--steps N] [--ipc X] [--mhz F] [--cpu m7|m4|both]
 #                              [--learning "1 2 3"] [--learning-steps N] [--only-learning]
-#                              [--out DIR]
+#                              [--learning-eval-every K] [--learning-eval-episodes E] [--out DIR]
 # Build directories (configured and built here when missing): SITL_HOST_BUILD (default
 # build/sitl-host, preset release), SITL_M7_BUILD (build/sitl-m7), SITL_M4_BUILD (build/sitl-m4).
 set -euo pipefail
@@ -25,6 +27,8 @@ mhz=480
 cpu=m7
 learning=""
 learning_steps=12000
+learning_eval_every=1000
+learning_eval_episodes=5
 counts=1
 out=benchmarks/results/sitl-$(date -u +%Y%m%dT%H%M%SZ)
 while [ $# -gt 0 ]; do
@@ -35,6 +39,8 @@ while [ $# -gt 0 ]; do
     --cpu) cpu=$2; shift 2 ;;
     --learning) learning=$2; shift 2 ;;
     --learning-steps) learning_steps=$2; shift 2 ;;
+    --learning-eval-every) learning_eval_every=$2; shift 2 ;;
+    --learning-eval-episodes) learning_eval_episodes=$2; shift 2 ;;
     --only-learning) counts=0; shift ;;
     --out) out=$2; shift 2 ;;
     *) echo "bench_sitl.sh: unknown argument '$1'" >&2; exit 2 ;;
@@ -162,32 +168,36 @@ if [ -n "$learning" ]; then
       dir=$out/learn-$target-seed$seed
       echo "=== learning: $target, seed $seed, $learning_steps steps"
       "$ccge_bin" sitl --overwrite --target "$target" --firmware "$image" --steps "$learning_steps" \
-        --eval-every 1000 --eval-episodes 5 --seed "$seed" --timeout 600 --out "$dir" | tail -3
+        --eval-every "$learning_eval_every" --eval-episodes "$learning_eval_episodes" --seed "$seed" \
+        --timeout 600 --out "$dir" | tail -3
     done
   done
   python3 - "$out" "$learning" <<'EOF'
 import csv, statistics, sys
 out, seeds = sys.argv[1], sys.argv[2].split()
-print("\nmean evaluation return (5 episodes per evaluation; crash rate in parentheses)")
-print("| seed | target: 3k-6k | target: 6k-end | host: 3k-6k | host: 6k-end | final (target / host) |")
-print("|---|---|---|---|---|---|")
+print("\nmean evaluation return over each half of the run (crash rate in parentheses), evaluations")
+print("flown without a crash, the last evaluation")
+print("| seed | target: first half | target: second half | host: first half | host: second half "
+      "| without a crash (target / host) | last (target / host) |")
+print("|---|---|---|---|---|---|---|")
 summary = {"qemu": [], "host": []}
 for seed in seeds:
-    cells = []
-    finals = []
+    cells, clean, last = [], [], []
     for target in ("qemu", "host"):
         rows = list(csv.DictReader(open(f"{out}/learn-{target}-seed{seed}/eval.csv")))
-        early = [float(r["mean_return"]) for r in rows if 3000 <= int(r["step"]) <= 6000]
-        late = [float(r["mean_return"]) for r in rows if int(r["step"]) > 6000]
-        crash = [float(r["crash_rate"]) for r in rows if int(r["step"]) > 6000]
-        cells += [f"{statistics.mean(early):.1f}" if early else "-",
-                  f"{statistics.mean(late):.1f} ({100 * statistics.mean(crash):.0f}%)" if late else "-"]
-        finals.append(float(rows[-1]["mean_return"]))
-        summary[target].append(statistics.mean(late) if late else float("nan"))
-    print(f"| {seed} | " + " | ".join(cells) + f" | {finals[0]:.1f} / {finals[1]:.1f} |")
+        end = int(rows[-1]["step"])
+        for half in (lambda s: s <= end // 2, lambda s: s > end // 2):
+            part = [r for r in rows if half(int(r["step"]))]
+            ret = statistics.mean(float(r["mean_return"]) for r in part)
+            crash = statistics.mean(float(r["crash_rate"]) for r in part)
+            cells.append(f"{ret:.1f} ({100 * crash:.0f}%)")
+        summary[target].append(ret)  # the second half's
+        clean.append(f"{sum(float(r['crash_rate']) == 0 for r in rows)} of {len(rows)}")
+        last.append(f"{float(rows[-1]['mean_return']):.1f}")
+    print(f"| {seed} | " + " | ".join(cells) + f" | {' / '.join(clean)} | {' / '.join(last)} |")
 for t in ("qemu", "host"):
     v = summary[t]
     sd = statistics.stdev(v) if len(v) > 1 else 0.0
-    print(f"{t}: mean of the seeds' 6k-end returns {statistics.mean(v):.1f} (sd {sd:.1f})")
+    print(f"{t}: mean of the seeds' second-half returns {statistics.mean(v):.1f} (sd {sd:.1f})")
 EOF
 fi

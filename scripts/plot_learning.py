@@ -200,7 +200,8 @@ def oracle_line(runs, key, level=None, label=None):
         return None
     levels = [v for v, _ in found]
     episodes = sorted({e for _, e in found if e is not None})
-    where = (f"same {episodes[0]} episodes" if len(episodes) == 1 else
+    where = (f"same {episodes[0]} episode{'s' if episodes[0] != 1 else ''}"
+             if len(episodes) == 1 else
              "the runs' evaluation episodes" if not episodes else
              f"{'/'.join(map(str, episodes))} episodes: the runs differ")
     mean = sum(levels) / len(levels)

@@ -62,6 +62,13 @@ std::vector<PolicyOnly> policy_widths(TaskId task) {
   return widths;
 }
 
+// "32, 64".
+std::string widths_text(const std::set<int>& widths) {
+  std::string text;
+  for (int h : widths) text += (text.empty() ? "" : ", ") + std::to_string(h);
+  return text;
+}
+
 }  // namespace
 
 std::unique_ptr<SizedRun> make_sized_run(const SizedRunSpec& spec) {
@@ -90,17 +97,13 @@ std::string supported_hidden_text(TaskId task) {
   std::set<int> widths;
   for (const Sized& s : kSized)
     if (s.task == task) widths.insert(s.hidden);
-  std::string text;
-  for (int h : widths) text += (text.empty() ? "" : ", ") + std::to_string(h);
-  return text;
+  return widths_text(widths);
 }
 
 std::string policy_hidden_text(TaskId task) {
   std::set<int> widths;
   for (const PolicyOnly& p : policy_widths(task)) widths.insert(p.hidden);
-  std::string text;
-  for (int h : widths) text += (text.empty() ? "" : ", ") + std::to_string(h);
-  return text;
+  return widths_text(widths);
 }
 
 std::unique_ptr<SizedPolicy> make_sized_policy(TaskId task, const std::vector<std::uint8_t>& blob,

@@ -1,12 +1,14 @@
 // The hand-written kernels against plain loops in double, over shapes that reach every tail
 // path (rows not a multiple of 16/32, columns not a multiple of 12, K of 1). The AVX-512 GEMM
 // is compiled only with -march=native on an AVX-512 machine (preset release-native); elsewhere
-// its tests are skipped and the Eigen path runs instead (covered by the MLP tests).
+// its tests are skipped and the Eigen path runs instead (covered by the MLP tests, and by the
+// EigenGemm tests here against loops and against Eigen's own product expression).
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 
+#include "ccge/nn/kernels/eigen_gemm.hpp"
 #include "ccge/nn/kernels/gemm_avx512.hpp"
 #include "ccge/nn/kernels/matvec.hpp"
 #include "ccge/rng.hpp"
@@ -332,5 +334,79 @@ TEST(GemmAvx512, WeightAndBiasGradientInOnePassAreBitIdentical) {
   GTEST_SKIP() << "built without AVX-512";
 }
 #endif
+
+// kernels::gemm (the Mlp's products off AVX-512) against loops in double, overwriting and
+// accumulating, and against Eigen's product expression on the same operands bit for bit.
+template <typename T, int Rows, int Cols, int Depth, bool TransA, bool TransB>
+void check_eigen_gemm() {
+  static T a[Rows * Depth], b[Depth * Cols], c[Rows * Cols], start[Rows * Cols];
+  ccge::Rng rng(Rows * 1009 + Cols * 31 + Depth + (TransA ? 7 : 0) + (TransB ? 3 : 0));
+  for (T& v : a) v = static_cast<T>(rng.normal());
+  for (T& v : b) v = static_cast<T>(rng.normal());
+  for (T& v : start) v = static_cast<T>(rng.normal());
+  // op(a)(i, k) and op(b)(k, j), a and b column-major as stored.
+  const auto op_a = [&](int i, int k) { return TransA ? a[k + i * Depth] : a[i + k * Rows]; };
+  const auto op_b = [&](int k, int j) { return TransB ? b[j + k * Cols] : b[k + j * Depth]; };
+  using StoredA = Eigen::Matrix<T, TransA ? Depth : Rows, TransA ? Rows : Depth>;
+  using StoredB = Eigen::Matrix<T, TransB ? Cols : Depth, TransB ? Depth : Cols>;
+  const Eigen::Map<const StoredA> ma(a);
+  const Eigen::Map<const StoredB> mb(b);
+  static Eigen::Matrix<T, Rows, Cols> expression;
+  for (const bool accumulate : {false, true}) {
+    std::copy(start, start + Rows * Cols, c);
+    ccge::nn::kernels::gemm<T, Rows, Cols, Depth, TransA, TransB>(a, b, c, accumulate);
+    for (int j = 0; j < Cols; ++j)
+      for (int i = 0; i < Rows; ++i) {
+        double want = accumulate ? double(start[i + j * Rows]) : 0.0;
+        for (int k = 0; k < Depth; ++k) want += double(op_a(i, k)) * double(op_b(k, j));
+        ASSERT_NEAR(c[i + j * Rows], want, 1e-4 * (1 + std::abs(want)))
+            << Rows << "x" << Cols << "x" << Depth << " trans " << TransA << TransB
+            << (accumulate ? " accumulate" : " overwrite") << " element " << i << "," << j;
+      }
+    expression = Eigen::Map<const Eigen::Matrix<T, Rows, Cols>>(start);
+    const auto product = [&](const auto& x, const auto& y) {
+      if (accumulate) {
+        expression.noalias() += x * y;
+      } else {
+        expression.noalias() = x * y;
+      }
+    };
+    if constexpr (TransA && TransB) {
+      product(ma.transpose(), mb.transpose());
+    } else if constexpr (TransA) {
+      product(ma.transpose(), mb);
+    } else if constexpr (TransB) {
+      product(ma, mb.transpose());
+    } else {
+      product(ma, mb);
+    }
+    for (int i = 0; i < Rows * Cols; ++i)
+      ASSERT_EQ(c[i], expression.data()[i])
+          << Rows << "x" << Cols << "x" << Depth << " trans " << TransA << TransB
+          << (accumulate ? " accumulate" : " overwrite") << " element " << i;
+  }
+}
+
+// The Mlp's shapes: forward W x (64 x Batch x 20), weight gradient dz x^T, input gradient W^T dz
+// and its 4-row tail, in float and double.
+TEST(EigenGemm, MatchesLoopsAndTheExpressionOnTheGemmPath) {
+  check_eigen_gemm<float, 64, 64, 20, false, false>();
+  check_eigen_gemm<float, 64, 20, 64, false, true>();
+  check_eigen_gemm<float, 20, 37, 64, true, false>();
+  check_eigen_gemm<float, 4, 256, 128, true, false>();
+  check_eigen_gemm<double, 33, 5, 48, false, false>();
+  check_eigen_gemm<double, 48, 20, 5, false, true>();
+  check_eigen_gemm<double, 24, 64, 64, true, true>();
+  check_eigen_gemm<float, 128, 128, 256, false, true>();
+}
+
+// Shapes Eigen sends to a matrix-vector, outer or coefficient-wise product: the expression.
+TEST(EigenGemm, MatchesLoopsAndTheExpressionOnItsFallbacks) {
+  check_eigen_gemm<float, 1, 64, 37, false, true>();  // one row: matrix-vector
+  check_eigen_gemm<float, 20, 1, 64, true, false>();  // one column: matrix-vector
+  check_eigen_gemm<float, 3, 16, 1, false, true>();   // depth 1: outer product
+  check_eigen_gemm<double, 5, 4, 3, false, false>();  // small: coefficient-wise
+  check_eigen_gemm<float, 16, 3, 2, true, false>();   // small depth
+}
 
 }  // namespace

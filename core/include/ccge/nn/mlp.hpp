@@ -26,6 +26,7 @@
 
 #include "ccge/eigen.hpp"
 #include "ccge/nn/activation.hpp"
+#include "ccge/nn/kernels/eigen_gemm.hpp"
 #include "ccge/nn/kernels/gemm_avx512.hpp"
 #include "ccge/nn/kernels/matvec.hpp"
 #include "ccge/rng.hpp"
@@ -426,8 +427,8 @@ class Mlp {
             wt.data(), dz.data(), out, mask, ws.pack_scratch());
       }
     } else {
-      Eigen::Map<BatchMatrix<kIn<L>, Batch>, Eigen::AlignedMax>{out}.noalias() =
-          weight<L>().transpose() * dz;
+      kernels::gemm<T, kIn<L>, Batch, kOut<L>, true, false>(weight<L>().data(), dz.data(), out,
+                                                            false);
     }
   }
 
@@ -448,8 +449,8 @@ class Mlp {
           dz.data(), weight<0>().data() + kFirst * kOut<0>, dxt, nullptr, ws.pack_scratch());
       kernels::avx512::transpose<Batch, Rows>(dxt, out, false);
     } else {
-      Eigen::Map<BatchMatrix<Rows, Batch>, Eigen::AlignedMax>{out}.noalias() =
-          weight<0>().template rightCols<Rows>().transpose() * dz;
+      kernels::gemm<T, Rows, Batch, kOut<0>, true, false>(weight<0>().data() + kFirst * kOut<0>,
+                                                          dz.data(), out, false);
     }
   }
 
@@ -498,7 +499,8 @@ class Mlp {
     } else {
       // Start from the bias: the product accumulates into y, which saves a pass over it.
       y = bias<L>().template replicate<1, Batch>();
-      y.noalias() += weight<L>() * layer_input<L>(ws);
+      kernels::gemm<T, kOut<L>, Batch, kIn<L>, false, false>(
+          weight<L>().data(), layer_input<L>(ws).data(), y.data(), true);
     }
     if constexpr (!kFusedRelu) activate_in_place<kActivation<L>>(y);
     if constexpr (L + 1 < kLayers) forward_layer<Batch, L + 1>(ws);
@@ -540,11 +542,11 @@ class Mlp {
               dz.data(), x.data(), gw.data(), ws.pack_scratch(), gb.data(), false);
         }
       } else {
+        kernels::gemm<T, kOut<L>, kIn<L>, Batch, false, true>(dz.data(), x.data(), gw.data(),
+                                                              options.accumulate);
         if (options.accumulate) {
-          gw.noalias() += dz * x.transpose();
           gb += dz.rowwise().sum();
         } else {
-          gw.noalias() = dz * x.transpose();
           gb = dz.rowwise().sum();
         }
       }

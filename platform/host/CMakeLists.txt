@@ -66,10 +66,13 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/sized/sized_table.inc.new "${_sized_table
 file(COPY_FILE ${CMAKE_CURRENT_BINARY_DIR}/sized/sized_table.inc.new
      ${CMAKE_CURRENT_BINARY_DIR}/sized/sized_table.inc ONLY_IF_DIFFERENT)
 
-add_executable(ccge src/main.cpp src/demo.cpp src/fly.cpp src/evaluate.cpp src/episodes.cpp
-  src/train.cpp src/training_run.cpp src/run_files.cpp src/run_settings.cpp src/checkpoint.cpp
-  src/console.cpp src/field_options.cpp src/signals.cpp src/sized_registry.cpp
-  src/sitl/sitl_run.cpp src/sitl/sitl_policy.cpp ${_sized_sources})
+# The longest translation units first (the learners, then sitl_run.cpp): Ninja starts edges in
+# the order they are declared, so the short ones fill the other core instead of waiting at the end.
+list(REVERSE _sized_sources)
+add_executable(ccge ${_sized_sources} src/sitl/sitl_run.cpp src/main.cpp src/demo.cpp src/fly.cpp
+  src/evaluate.cpp src/episodes.cpp src/train.cpp src/training_run.cpp src/run_files.cpp
+  src/run_settings.cpp src/checkpoint.cpp src/console.cpp src/field_options.cpp src/signals.cpp
+  src/sized_registry.cpp src/sitl/sitl_policy.cpp)
 target_include_directories(ccge PRIVATE src ${CMAKE_CURRENT_BINARY_DIR}/sized)
 target_link_libraries(ccge PRIVATE ccge::host ccge::host_runtime ccge::sim ccge_sitl CLI11::CLI11
   nlohmann_json::nlohmann_json)

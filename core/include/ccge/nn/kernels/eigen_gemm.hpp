@@ -53,8 +53,10 @@ void gemm_accumulate(Eigen::Index rows, Eigen::Index cols, Eigen::Index depth, c
 // c (Rows x Cols) = op(a) op(b), or c += op(a) op(b) when accumulate; every matrix dense and
 // column-major. op(a) is Rows x Depth: a itself, or (TransA) the transpose of the Depth x Rows
 // matrix a; op(b) is Depth x Cols: b, or (TransB) the transpose of the Cols x Depth matrix b.
+// Not inlined: the packed panels then live only while this call runs, so a pass through a
+// network needs the stack of its largest product, not of several (the firmware's stack bound).
 template <typename T, int Rows, int Cols, int Depth, bool TransA, bool TransB>
-void gemm(const T* a, const T* b, T* c, bool accumulate) noexcept {
+EIGEN_DONT_INLINE void gemm(const T* a, const T* b, T* c, bool accumulate) noexcept {
   using StoredA = Eigen::Matrix<T, TransA ? Depth : Rows, TransA ? Rows : Depth>;
   using StoredB = Eigen::Matrix<T, TransB ? Cols : Depth, TransB ? Depth : Cols>;
   const Eigen::Map<const StoredA> ma(a);

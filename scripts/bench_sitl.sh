@@ -11,11 +11,14 @@
 # sizes, replay, schedule and seeds), --learning-steps each, evaluated every --learning-eval-every
 # steps on --learning-eval-episodes of `ccge train`'s evaluation episodes (QuadX-Hover's all start
 # from the same state, so one episode is the mean of any number), and the table of both: the mean
-# return over each half of the run, the evaluations flown without a crash, the last one.
+# return over each half of the run, the evaluations flown without a crash, the last one. With
+# --task waypoints the learning runs fly QuadX-Waypoints, and the table has the targets reached
+# beside the PID oracle's on the same episodes.
 #
 # Usage: scripts/bench_sitl.sh [--steps N] [--ipc X] [--mhz F] [--cpu m7|m4|both]
 #                              [--learning "1 2 3"] [--learning-steps N] [--only-learning]
-#                              [--learning-eval-every K] [--learning-eval-episodes E] [--out DIR]
+#                              [--learning-eval-every K] [--learning-eval-episodes E]
+#                              [--task hover|waypoints] [--out DIR]
 # Build directories (configured and built here when missing): SITL_HOST_BUILD (default
 # build/sitl-host, preset release), SITL_M7_BUILD (build/sitl-m7), SITL_M4_BUILD (build/sitl-m4).
 set -euo pipefail
@@ -29,6 +32,7 @@ learning=""
 learning_steps=12000
 learning_eval_every=1000
 learning_eval_episodes=5
+task=hover
 counts=1
 out=benchmarks/results/sitl-$(date -u +%Y%m%dT%H%M%SZ)
 while [ $# -gt 0 ]; do
@@ -42,6 +46,7 @@ while [ $# -gt 0 ]; do
     --learning-eval-every) learning_eval_every=$2; shift 2 ;;
     --learning-eval-episodes) learning_eval_episodes=$2; shift 2 ;;
     --only-learning) counts=0; shift ;;
+    --task) task=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     *) echo "bench_sitl.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
@@ -166,16 +171,19 @@ if [ -n "$learning" ]; then
   for seed in $learning; do
     for target in qemu host; do
       dir=$out/learn-$target-seed$seed
-      echo "=== learning: $target, seed $seed, $learning_steps steps"
-      "$ccge_bin" sitl --overwrite --target "$target" --firmware "$image" --steps "$learning_steps" \
+      echo "=== learning: $task, $target, seed $seed, $learning_steps steps"
+      "$ccge_bin" sitl --task "$task" --overwrite --target "$target" --firmware "$image" \
+        --steps "$learning_steps" \
         --eval-every "$learning_eval_every" --eval-episodes "$learning_eval_episodes" --seed "$seed" \
         --timeout 600 --out "$dir" | tail -3
     done
   done
-  python3 - "$out" "$learning" <<'EOF'
-import csv, statistics, sys
-out, seeds = sys.argv[1], sys.argv[2].split()
-print("\nmean evaluation return over each half of the run (crash rate in parentheses), evaluations")
+  python3 - "$out" "$learning" "$task" <<'EOF'
+import csv, json, statistics, sys
+out, seeds, task = sys.argv[1], sys.argv[2].split(), sys.argv[3]
+waypoints = task == "waypoints"
+print("\nmean evaluation return over each half of the run (crash rate in parentheses"
+      + ("; targets reached after it" if waypoints else "") + "), evaluations")
 print("flown without a crash, the last evaluation")
 print("| seed | target: first half | target: second half | host: first half | host: second half "
       "| without a crash (target / host) | last (target / host) |")
@@ -190,7 +198,9 @@ for seed in seeds:
             part = [r for r in rows if half(int(r["step"]))]
             ret = statistics.mean(float(r["mean_return"]) for r in part)
             crash = statistics.mean(float(r["crash_rate"]) for r in part)
-            cells.append(f"{ret:.1f} ({100 * crash:.0f}%)")
+            targets = statistics.mean(float(r["mean_targets"]) for r in part)
+            cells.append(f"{ret:.1f} ({100 * crash:.0f}%)"
+                         + (f", {targets:.2f} targets" if waypoints else ""))
         summary[target].append(ret)  # the second half's
         clean.append(f"{sum(float(r['crash_rate']) == 0 for r in rows)} of {len(rows)}")
         last.append(f"{float(rows[-1]['mean_return']):.1f}")
@@ -199,5 +209,8 @@ for t in ("qemu", "host"):
     v = summary[t]
     sd = statistics.stdev(v) if len(v) > 1 else 0.0
     print(f"{t}: mean of the seeds' second-half returns {statistics.mean(v):.1f} (sd {sd:.1f})")
+oracle = json.load(open(f"{out}/learn-qemu-seed{seeds[0]}/summary.json"))["oracle"]
+print(f"the PID oracle on the same evaluation episodes: return {oracle['mean_return']:.1f}, "
+      f"targets {oracle['mean_targets']:.2f}, crash rate {oracle['crash_rate']:.2f}")
 EOF
 fi

@@ -6,9 +6,12 @@ fields scripts/plot_learning.py and readers of ccge train's summary use (and the
 the run was given), policy.hpp the exported header; and plot_learning.py draws the run beside the
 oracle.
 
-Usage: scripts/test_sitl_run_files.py SITL_RUN_DIR TRAIN_RUN_DIR
-(TRAIN_RUN_DIR: a `ccge train` run, whose eval.csv and episodes.csv headers are the reference.)
+Usage: scripts/test_sitl_run_files.py SITL_RUN_DIR TRAIN_RUN_DIR [--task T] [--lambda L]
+                                      [--critic-lr C]
+(TRAIN_RUN_DIR: a `ccge train` run, whose eval.csv and episodes.csv headers are the reference;
+T, L and C the task and learner settings the run must have, given or by default.)
 """
+import argparse
 import csv
 import json
 import math
@@ -35,9 +38,14 @@ def rows(path):
 
 
 def main():
-    if len(sys.argv) != 3:
-        sys.exit(__doc__)
-    run, reference = sys.argv[1], sys.argv[2]
+    parser = argparse.ArgumentParser(usage=__doc__)
+    parser.add_argument("run")
+    parser.add_argument("reference")
+    parser.add_argument("--task", default="hover")
+    parser.add_argument("--lambda", dest="lam", type=float, default=0.2)
+    parser.add_argument("--critic-lr", type=float, default=0.0003)
+    args = parser.parse_args()
+    run, reference = args.run, args.reference
     for name in ("eval.csv", "episodes.csv"):
         got, want = header(os.path.join(run, name)), header(os.path.join(reference, name))
         if got != want:
@@ -81,12 +89,18 @@ def main():
         if key not in config:
             fail(f"summary.json's config has no {key}")
     # sitl_host_reference gives --lambda 0.2 --critic-lr 0.0003: ccge train's flags reach the
-    # learner's configuration (the Hello the target validates).
+    # learner's configuration (the Hello the target validates); sitl_waypoints_host gives none,
+    # and has ccge train --task waypoints's lambda.
+    if config["task"] != args.task:
+        fail(f"the run's task is {config['task']}, not {args.task}")
     learner = config["learner"]
-    if abs(learner["lambda"] - 0.2) > 1e-6 or abs(config["lambda"] - 0.2) > 1e-6:
-        fail(f"--lambda 0.2 is not the run's lambda ({learner['lambda']}, {config['lambda']})")
-    if abs(learner["critic_lr"] - 0.0003) > 1e-9:
-        fail(f"--critic-lr 0.0003 is not the run's critic_lr ({learner['critic_lr']})")
+    if abs(learner["lambda"] - args.lam) > 1e-6 or abs(config["lambda"] - args.lam) > 1e-6:
+        fail(f"{args.lam} is not the run's lambda ({learner['lambda']}, {config['lambda']})")
+    if abs(learner["critic_lr"] - args.critic_lr) > 1e-9:
+        fail(f"{args.critic_lr} is not the run's critic_lr ({learner['critic_lr']})")
+    # Waypoints counts targets: the PID oracle reaches some on the evaluation episodes.
+    if args.task == "waypoints" and not oracle["mean_targets"] > 0:
+        fail(f"the PID oracle reached no target on Waypoints: {oracle}")
     if summary["timing"]["wall_s"] <= 0 or summary["checks_failed"] != 0:
         fail("summary.json's timing or checks")
     with open(os.path.join(run, "policy.hpp")) as f:

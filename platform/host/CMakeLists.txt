@@ -322,6 +322,12 @@ add_test(NAME sitl_host_gone
   COMMAND ccge sitl --firmware ${_sitl_image} --skip-if-missing --steps 40 --eval-every 0
           --learning-starts 100 --abandon --target-timeout 3 --timeout 60 --overwrite
           --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-host-gone)
+# The same image learning QuadX-Waypoints (the Hello names the task; the target flies that
+# task's oracle).
+add_test(NAME sitl_waypoints_smoke
+  COMMAND ccge sitl --task waypoints --firmware ${_sitl_image} --skip-if-missing --steps 300
+          --eval-every 150 --eval-episodes 1 --learning-starts 100 --seed 1 --timeout 120
+          --overwrite --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-waypoints-smoke)
 # The in-process reference (--target host: no image needed) writes a run, with two of `ccge
 # train`'s learner flags (sitl_run_files finds them in its summary.json); a second `ccge sitl`
 # into the same directory is refused without --overwrite; a bad learner flag is refused by
@@ -344,6 +350,20 @@ add_test(NAME sitl_policy_evaluates
   COMMAND ccge eval --task hover --policy ${CMAKE_CURRENT_BINARY_DIR}/sitl-host-ref --episodes 2)
 set_tests_properties(sitl_policy_evaluates PROPERTIES FIXTURES_REQUIRED sitl_run_dir
   PASS_REGULAR_EXPRESSION "policy.bin \\(hover, hidden 32\\), 2 evaluation episodes")
+# QuadX-Waypoints in process with no learner flag: ccge train --task waypoints's defaults
+# (sitl_waypoints_run_files checks its lambda and task); ccge eval flies its policy on Waypoints.
+add_test(NAME sitl_waypoints_host
+  COMMAND ccge sitl --task waypoints --target host --steps 1000 --eval-every 500
+          --eval-episodes 1 --learning-starts 100 --seed 1 --overwrite
+          --out ${CMAKE_CURRENT_BINARY_DIR}/sitl-waypoints-host)
+set_tests_properties(sitl_waypoints_host PROPERTIES FIXTURES_SETUP sitl_waypoints_run_dir
+  PASS_REGULAR_EXPRESSION "ccge sitl: PASS")
+add_test(NAME sitl_waypoints_policy_evaluates
+  COMMAND ccge eval --task waypoints --policy ${CMAKE_CURRENT_BINARY_DIR}/sitl-waypoints-host
+          --episodes 2)
+set_tests_properties(sitl_waypoints_policy_evaluates PROPERTIES
+  FIXTURES_REQUIRED sitl_waypoints_run_dir
+  PASS_REGULAR_EXPRESSION "policy.bin \\(waypoints, hidden 32\\), 2 evaluation episodes")
 # Its run directory is ccge train's (the Waypoints run's headers), and plot_learning.py draws it.
 if(CCGE_SYSTEM_PYTHON)
   add_test(NAME sitl_run_files
@@ -351,6 +371,14 @@ if(CCGE_SYSTEM_PYTHON)
             ${CMAKE_CURRENT_BINARY_DIR}/sitl-host-ref ${_train_dir}/waypoints)
   set_tests_properties(sitl_run_files PROPERTIES FIXTURES_REQUIRED "sitl_run_dir;ccge_train_runs"
     PASS_REGULAR_EXPRESSION "sitl run files: PASS")
+  add_test(NAME sitl_waypoints_run_files
+    COMMAND ${CCGE_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/test_sitl_run_files.py
+            ${CMAKE_CURRENT_BINARY_DIR}/sitl-waypoints-host ${_train_dir}/waypoints
+            --task waypoints --lambda 0.03 --critic-lr 0.0004)
+  set_tests_properties(sitl_waypoints_run_files PROPERTIES
+    FIXTURES_REQUIRED "sitl_waypoints_run_dir;ccge_train_runs"
+    PASS_REGULAR_EXPRESSION "sitl run files: PASS")
 endif()
-set_tests_properties(sitl_smoke sitl_host_gone PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900
+set_tests_properties(sitl_smoke sitl_host_gone sitl_waypoints_smoke PROPERTIES
+  SKIP_RETURN_CODE 77 TIMEOUT 900
   LABELS sitl PASS_REGULAR_EXPRESSION "ccge sitl: PASS" SKIP_REGULAR_EXPRESSION "ccge sitl: SKIPPED")

@@ -3,9 +3,9 @@
 // No vehicle model on the target: each control step the host sends the observation, the
 // reward and the episode flags over UART0 (ccge/link/sitl_protocol.hpp, in the frames of
 // ccge/link/frame.hpp) and the target answers with the action. The target runs, from core/
-// unchanged: the QuadX-Hover PID oracle, the CCGE decision and the policy's sample
-// (RolloutPolicy), the compact replay ring, SAC/CCGE updates with explicit uncertainty
-// (Learner), and the deterministic policy for evaluation steps.
+// unchanged: the task's PID oracle (QuadX-Hover or -Waypoints), the CCGE decision and the
+// policy's sample (RolloutPolicy), the compact replay ring, SAC/CCGE updates with explicit
+// uncertainty (Learner), and the deterministic policy for evaluation steps.
 //
 // Scheduling (docs/firmware.md, "Learning on the target"):
 //   link level (priority 0x40): UART0 receive (IRQ 0), the link service (IRQ 31, pended by
@@ -221,7 +221,8 @@ sitl::HelloStatus check_hello(const sitl::Hello& h) {
     return sitl::HelloStatus::SizeMismatch;
   if (m.replay_capacity > static_cast<std::uint32_t>(kReplaySlots - 1))
     return sitl::HelloStatus::ReplayTooSmall;
-  if (m.task != static_cast<std::uint8_t>(sitl::Task::Hover))
+  if (m.task != static_cast<std::uint8_t>(sitl::Task::Hover) &&
+      m.task != static_cast<std::uint8_t>(sitl::Task::Waypoints))
     return sitl::HelloStatus::TaskMismatch;
   if (m.mode > static_cast<std::uint8_t>(sitl::LearnerMode::Free))
     return sitl::HelloStatus::BadMode;
@@ -438,6 +439,9 @@ namespace {
 
 void configure() {
   const sitl::Hello& h = g_hello;
+  // The session's task's oracle, in place (the control side holds a reference to it; no
+  // control step runs before Running).
+  g_oracle.make(make_oracle(static_cast<sitl::Task>(h.head.task)));
   g_learning->reset(h.learner, h.training);
   g_learning->learner().export_rollout_parameters(g_initial_params);
   g_control->reset(h.learner, h.training, h.head.acting_seed, g_initial_params);

@@ -1,6 +1,7 @@
-// What the SITL images are built with: the task (QuadX-Hover: its observation, action and
-// PID oracle at the task's 40 Hz, as `ccge train --task hover` uses it), the learner's sizes,
-// and the types of the two onboard halves (ccge/rl/onboard.hpp).
+// What the SITL images are built with: the tasks (QuadX-Hover and QuadX-Waypoints observing
+// one target: one observation and action, each task's PID oracle at its agent rate, as `ccge
+// train` flies it), the learner's sizes, and the types of the two onboard halves
+// (ccge/rl/onboard.hpp).
 //
 // The sizes are the largest learner whose networks, optimizer state, workspaces, sampled
 // batch and replay fit the 512 KB AXI SRAM of an STM32H743 with at least 2,000 transitions of
@@ -16,6 +17,7 @@
 #include "ccge/control/quadx_action.hpp"
 #include "ccge/control/quadx_observation.hpp"
 #include "ccge/control/quadx_oracle.hpp"
+#include "ccge/link/sitl_protocol.hpp"
 #include "ccge/rl/learner.hpp"
 #include "ccge/rl/onboard.hpp"
 
@@ -31,7 +33,7 @@
 
 namespace ccge_fw::sitl_image {
 
-inline constexpr int kObs = ccge::control::quadx_obs::size(1);  // QuadX-Hover: 23
+inline constexpr int kObs = ccge::control::quadx_obs::size(1);  // 23: one target
 inline constexpr int kAct = ccge::control::kQuadXActionSize;    // 4
 inline constexpr int kHidden = CCGE_SITL_HIDDEN;
 inline constexpr int kBatch = CCGE_SITL_BATCH;
@@ -42,8 +44,6 @@ inline constexpr int kReplaySlots = CCGE_SITL_REPLAY_SLOTS;
 // 100; the SITL host sends a step per round trip, far fewer).
 inline constexpr std::size_t kQueueCapacity = 16;
 
-inline constexpr float kControlDt = 1.0f / 40.0f;  // QuadX-Hover's agent rate
-
 using Learner = ccge::rl::Learner<float, kObs, kAct, kHidden, kBatch, kCritics>;
 using Oracle = ccge::control::QuadXPidOracle;
 using Control = ccge::rl::OnboardControl<kObs, kAct, kHidden, kCritics, Oracle, kQueueCapacity>;
@@ -52,7 +52,13 @@ using Queue = Control::Queue;
 using ParamSnapshot = Control::ParamSnapshot;
 static_assert(Control::Policy::kParams == Learner::kRolloutParams, "one parameter layout");
 
-inline Oracle make_oracle() { return Oracle(kControlDt, ccge::control::QuadXOracleGains::hover()); }
+// The task's PID oracle: Hover at its 40 Hz with the stiffer height loop, Waypoints at its
+// 30 Hz with the default cascade (host/src/tasks.hpp, HoverTask and WaypointsTask).
+inline Oracle make_oracle(ccge::link::sitl::Task task = ccge::link::sitl::Task::Hover) {
+  if (task == ccge::link::sitl::Task::Waypoints)
+    return Oracle(1.0f / 30.0f, ccge::control::QuadXOracleGains{});
+  return Oracle(1.0f / 40.0f, ccge::control::QuadXOracleGains::hover());
+}
 
 // Storage for an object constructed in main(), in the linker section its declaration names:
 // the regions of sitl.ld are zeroed at start-up but get no initial image, so objects with

@@ -21,9 +21,11 @@ namespace ccge::host::train {
 #include "sized_table.inc"
 #undef CCGE_SIZED
 
-// sitl/sitl_policy.cpp: the SITL image's QuadX-Hover policy.
+// sitl/sitl_policy.cpp: the SITL image's QuadX-Hover and QuadX-Waypoints policies.
 std::unique_ptr<SizedPolicy> make_sitl_policy(const std::vector<std::uint8_t>& blob,
                                               nn::LoadError& error);
+std::unique_ptr<SizedPolicy> make_sitl_waypoints_policy(const std::vector<std::uint8_t>& blob,
+                                                        nn::LoadError& error);
 
 namespace {
 
@@ -48,7 +50,9 @@ struct PolicyOnly {
   int hidden;
   std::unique_ptr<SizedPolicy> (*make_policy)(const std::vector<std::uint8_t>&, nn::LoadError&);
 };
-constexpr PolicyOnly kPolicyOnly[] = {{TaskId::Hover, kSitlHidden, &make_sitl_policy}};
+constexpr PolicyOnly kPolicyOnly[] = {
+    {TaskId::Hover, kSitlHidden, &make_sitl_policy},
+    {TaskId::Waypoints, kSitlHidden, &make_sitl_waypoints_policy}};
 
 // The policy factories of `task`, one per hidden width.
 std::vector<PolicyOnly> policy_widths(TaskId task) {

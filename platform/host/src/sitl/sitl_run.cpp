@@ -1,12 +1,15 @@
-// `ccge sitl`: QuadX-Hover on the host's ODE simulator, flown by the learning firmware image
-// under QEMU (software in the loop), with evaluations on `ccge train`'s evaluation episodes.
+// `ccge sitl`: QuadX-Hover or QuadX-Waypoints on the host's ODE simulator, flown by the learning
+// firmware image under QEMU (software in the loop), with evaluations on `ccge train`'s
+// evaluation episodes.
 //
-//   ccge sitl --firmware fw_sitl.elf --steps N [--eval-every K] [--eval-episodes E] [--seed S]
-//             [--mode locked|free] [--out DIR] [--target qemu|host] [learner and training flags]
+//   ccge sitl --firmware fw_sitl.elf --steps N [--task hover|waypoints] [--eval-every K]
+//             [--eval-episodes E] [--seed S] [--mode locked|free] [--out DIR]
+//             [--target qemu|host] [learner and training flags]
 //
 // The learner's and the loop's settings are `ccge train`'s flags, from the same field lists
-// (--lambda, --actor-lr, --learning-starts, ...), with `ccge train --task hover`'s defaults;
-// they travel to the target in the Hello, which validates them again.
+// (--lambda, --actor-lr, --learning-starts, ...), with `ccge train --task TASK`'s defaults but
+// the sizes (the image's); they travel to the target in the Hello, which validates them again.
+// Waypoints is the task `ccge train` builds (observing one target: the image's 23 inputs).
 //
 // Each training step sends the observation, the reward and the episode flags and flies the
 // action the target returns; every K training steps E deterministic evaluation episodes are
@@ -48,6 +51,8 @@
 #include "../field_options.hpp"
 #include "../run_files.hpp"
 #include "../sizes.hpp"
+#include "../tasks.hpp"
+#include "../text.hpp"
 #include "ccge/control/quadx_oracle.hpp"
 #include "ccge/nn/serialize.hpp"
 #include "ccge/rl/onboard.hpp"
@@ -74,6 +79,8 @@ constexpr int kObs = ccge::sim::QuadXHover::kObservationSize;
 constexpr int kAct = ccge::sim::QuadXHover::kActionSize;
 constexpr int kImageHidden = train::kSitlHidden, kImageBatch = train::kSitlBatch,
               kImageSlots = train::kSitlReplaySlots;
+// The image observes one target, as `ccge train --task waypoints` does by default.
+constexpr bool kWaypointsFitsTheImage = train::WaypointsTask::Env::kObservationSize == kObs;
 
 double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
@@ -118,6 +125,12 @@ class HostReference {
       throw SitlError("--target host is built for hidden 32, batch 32");
     if (h.learner.error() != nullptr || h.training.error() != nullptr)
       throw SitlError("invalid configuration");
+    // The session's task's oracle, in place (the control side holds a reference to it).
+    if (h.head.task == static_cast<std::uint8_t>(proto::Task::Waypoints)) {
+      oracle_ = Oracle(train::WaypointsTask::kOracleDt, train::WaypointsTask::oracle_gains());
+    } else {
+      oracle_ = Oracle(train::HoverTask::kOracleDt, train::HoverTask::oracle_gains());
+    }
     learning_->reset(h.learner, h.training);
     std::vector<float> p(Learner::kRolloutParams);
     learning_->learner().export_rollout_parameters(p.data());
@@ -186,7 +199,7 @@ class HostReference {
 
  private:
   proto::HelloAck ack_{};
-  Oracle oracle_{1.0f / 40.0f, ccge::control::QuadXOracleGains::hover()};
+  Oracle oracle_{train::HoverTask::kOracleDt, train::HoverTask::oracle_gains()};
   std::unique_ptr<Control::Queue> queue_ = std::make_unique<Control::Queue>();
   std::unique_ptr<Control::ParamSnapshot> snapshot_ = std::make_unique<Control::ParamSnapshot>();
   std::unique_ptr<Control> control_ = std::make_unique<Control>(oracle_, *queue_, *snapshot_);
@@ -289,8 +302,11 @@ struct StepRecord {
   std::uint32_t control_instructions, pickup_instructions;
 };
 
-template <typename Target>
+template <typename Task, typename Target>
 int run(Target& target, const Options& o, const proto::Hello& hello) {
+  static_assert(Task::Env::kObservationSize == kObs && Task::Env::kActionSize == kAct,
+                "the image's observation and action");
+  constexpr bool kCountsTargets = Task::kId == train::TaskId::Waypoints;
   const auto t_start = Clock::now();
   std::error_code dir_error;
   std::filesystem::create_directories(o.out, dir_error);
@@ -311,7 +327,9 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
     if (o.inject_bad_frames) failures += inject_bad_frames(target);
   }
 
-  ccge::sim::QuadXHover env, eval_env;
+  const auto env_storage = Task::make_env(), eval_env_storage = Task::make_env();
+  auto& env = *env_storage;
+  auto& eval_env = *eval_env_storage;
   double sim_s = 0;
   std::vector<StepRecord> records;
   auto record = [&](char kind, const StepReply& r) {
@@ -323,10 +341,12 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
 
   // The PID oracle on the evaluation episodes the target flies (summary.json's "oracle", the
   // level scripts/plot_learning.py draws).
-  const train::Flown oracle = train::fly_oracle(train::TaskId::Hover, 0, o.eval_episodes);
+  const train::Flown oracle = train::fly_oracle(Task::kId, 0, o.eval_episodes);
   std::printf(
-      "ccge sitl: the PID oracle on the %d evaluation episodes: return %.1f, crash %.0f%%\n",
-      o.eval_episodes, train::mean_se(oracle.returns).mean, 100.0 * train::crash_rate(oracle));
+      "ccge sitl: the PID oracle on the %d evaluation episodes: return %.1f, targets %.2f, "
+      "crash %.0f%%\n",
+      o.eval_episodes, train::mean_se(oracle.returns).mean, train::mean_se(oracle.targets).mean,
+      100.0 * train::crash_rate(oracle));
 
   auto evaluate = [&](long step, long episodes) {
     const auto eval_start = Clock::now();
@@ -391,10 +411,12 @@ int run(Target& target, const Options& o, const proto::Hello& hello) {
         interval > 0 ? static_cast<double>(row.step - prev.step) / interval : 0.0;
     rows.push_back(row);
     std::printf(
-        "step %7ld/%ld  eval return %8.1f  crash %3.0f%%  length %5.1f  updates %7u  "
+        "step %7ld/%ld  eval return %8.1f%s  crash %3.0f%%  length %5.1f  updates %7u  "
         "guided %4.1f%%  ctrl max %6u instr  %6.0f s\n",
-        step, o.steps, row.mean_return, 100.0 * row.crash_rate, row.mean_length, s.updates,
-        100.0 * row.guidance_ratio, s.control_instructions_max, row.wall_time_s);
+        step, o.steps, row.mean_return,
+        kCountsTargets ? ccge::host::format("  targets %4.2f", row.mean_targets).c_str() : "",
+        100.0 * row.crash_rate, row.mean_length, s.updates, 100.0 * row.guidance_ratio,
+        s.control_instructions_max, row.wall_time_s);
     std::fflush(stdout);
   };
 
@@ -677,10 +699,10 @@ CLI::App* add_sitl_command(CLI::App& parent) {
   CLI::App* cmd = parent.add_subcommand(
       "sitl",
       "train on the flight controller: the learning firmware image under QEMU flies "
-      "QuadX-Hover on this host's simulator over its UART (software in the loop)");
+      "QuadX-Hover or -Waypoints on this host's simulator over its UART (software in the loop)");
   CLI::App& app = *cmd;
-  app.add_option("--task", o.task, "the task the image learns (hover)")
-      ->check(CLI::IsMember({"hover"}));
+  app.add_option("--task", o.task, "the task the image learns: hover or waypoints")
+      ->check(CLI::IsMember({"hover", "waypoints"}));
   app.add_option("--firmware", o.firmware, "the SITL image (fw_sitl.elf)");
   app.add_option("--target", o.target, "qemu (the image) or host (the same halves in process)")
       ->check(CLI::IsMember({"qemu", "host"}));
@@ -720,6 +742,19 @@ int run_sitl() {
     std::fprintf(stderr, "ccge sitl: %s\n", e.c_str());
     return 2;
   }
+  const train::TaskId task =
+      o.task == "waypoints" ? train::TaskId::Waypoints : train::TaskId::Hover;
+  if (task == train::TaskId::Waypoints && !kWaypointsFitsTheImage) {
+    std::fprintf(stderr,
+                 "ccge sitl: this ccge's Waypoints learner observes %d targets (%d inputs); the "
+                 "image takes %d (one target: CCGE_WAYPOINTS_OBSERVED_TARGETS=1)\n",
+                 train::kWaypointsObservedTargets, train::WaypointsTask::Env::kObservationSize,
+                 kObs);
+    return 2;
+  }
+  // `ccge train --task TASK`'s defaults where a flag is not given (its sizes are not flags here).
+  for (const train::TaskDefault& d : train::kTaskDefaults)
+    if (d.task == task) o.fields->set_default(d.field, d.value);
   if (o.learner.oracle == rl::OracleUse::Off) {
     std::fprintf(stderr, "ccge sitl: --oracle-use off is plain SAC: the image learns CCGE\n");
     return 2;
@@ -743,7 +778,8 @@ int run_sitl() {
   hello.head.batch = static_cast<std::uint16_t>(o.batch);
   hello.head.critics = 2;
   hello.head.replay_capacity = 2000;
-  hello.head.task = static_cast<std::uint8_t>(proto::Task::Hover);
+  hello.head.task = static_cast<std::uint8_t>(
+      task == train::TaskId::Waypoints ? proto::Task::Waypoints : proto::Task::Hover);
   hello.head.mode = static_cast<std::uint8_t>(o.mode == "free" ? proto::LearnerMode::Free
                                                                : proto::LearnerMode::Locked);
   if (o.target_timeout_s <= 0) o.target_timeout_s = o.timeout_s;
@@ -783,9 +819,15 @@ int run_sitl() {
       std::printf("ccge sitl: the earlier run moved to %s\n", moved_to.c_str());
   }
   try {
+    const auto run_task = [&](auto& t) {
+      if constexpr (kWaypointsFitsTheImage) {
+        if (task == train::TaskId::Waypoints) return run<train::WaypointsTask>(t, o, hello);
+      }
+      return run<train::HoverTask>(t, o, hello);
+    };
     if (o.target == "host") {
       auto ref = std::make_unique<HostReference>();
-      return run(*ref, o, hello);
+      return run_task(*ref);
     }
     SitlOptions so;
     so.firmware = o.firmware;
@@ -795,7 +837,7 @@ int run_sitl() {
     std::filesystem::create_directories(o.out);
     so.log_path = o.out + "/qemu.log";
     SitlTarget target(so);
-    return run(target, o, hello);
+    return run_task(target);
   } catch (const SitlError& e) {
     std::fprintf(stderr, "ccge sitl: %s\n", e.what());
     return 2;

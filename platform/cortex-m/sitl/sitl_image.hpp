@@ -52,12 +52,8 @@ using Queue = Control::Queue;
 using ParamSnapshot = Control::ParamSnapshot;
 static_assert(Control::Policy::kParams == Learner::kRolloutParams, "one parameter layout");
 
-// The task's PID oracle: Hover at its 40 Hz with the stiffer height loop, Waypoints at its
-// 30 Hz with the default cascade (host/src/tasks.hpp, HoverTask and WaypointsTask).
 inline Oracle make_oracle(ccge::link::sitl::Task task = ccge::link::sitl::Task::Hover) {
-  if (task == ccge::link::sitl::Task::Waypoints)
-    return Oracle(1.0f / 30.0f, ccge::control::QuadXOracleGains{});
-  return Oracle(1.0f / 40.0f, ccge::control::QuadXOracleGains::hover());
+  return ccge::link::sitl::task_oracle(task);
 }
 
 // Storage for an object constructed in main(), in the linker section its declaration names:

@@ -55,12 +55,8 @@ struct WaypointsTask {
   static std::unique_ptr<Env> make_env(bool dense_reward = false) {
     return std::make_unique<Env>(config(dense_reward));
   }
-  // The PID oracle at the task's 30 Hz with the default cascade (the SITL image builds the
-  // same: platform/cortex-m/sitl/sitl_image.hpp).
-  static constexpr float kOracleDt = 1.0f / 30.0f;
-  static control::QuadXOracleGains oracle_gains() { return {}; }
   static std::unique_ptr<Oracle> make_oracle(bool enabled) {
-    return std::make_unique<Oracle>(kOracleDt, oracle_gains(), enabled);
+    return std::make_unique<Oracle>(1.0f / 30.0f, control::QuadXOracleGains{}, enabled);
   }
   static int max_episode_steps(const Env& env) { return env.max_steps(); }
 };
@@ -73,11 +69,8 @@ struct HoverTask {
   static sim::QuadXHoverConfig config() { return {}; }
   static const char* validate() { return sim::validate(config()); }
   static std::unique_ptr<Env> make_env() { return std::make_unique<Env>(config()); }
-  // At the task's 40 Hz with the stiffer height loop (and so in the SITL image).
-  static constexpr float kOracleDt = 1.0f / 40.0f;
-  static control::QuadXOracleGains oracle_gains() { return control::QuadXOracleGains::hover(); }
   static std::unique_ptr<Oracle> make_oracle(bool enabled) {
-    return std::make_unique<Oracle>(kOracleDt, oracle_gains(), enabled);
+    return std::make_unique<Oracle>(1.0f / 40.0f, control::QuadXOracleGains::hover(), enabled);
   }
   static int max_episode_steps(const Env& env) { return env.max_steps(); }
 };

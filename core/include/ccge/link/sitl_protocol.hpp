@@ -28,6 +28,7 @@
 #include <type_traits>
 
 #include "ccge/bytes.hpp"
+#include "ccge/control/quadx_oracle.hpp"
 #include "ccge/fields.hpp"
 #include "ccge/link/frame.hpp"
 #include "ccge/rl/learner.hpp"
@@ -85,6 +86,14 @@ enum class LearnerMode : std::uint8_t {
 };
 
 enum class Task : std::uint8_t { Hover = 0, Waypoints = 1 };
+
+// A task's PID oracle, as `ccge train` flies it (platform/host/src/tasks.hpp): Hover at its
+// 40 Hz with the stiffer height loop, Waypoints at its 30 Hz with the default cascade. The image
+// and the host's in-process reference both build theirs here.
+inline control::QuadXPidOracle task_oracle(Task task) noexcept {
+  if (task == Task::Waypoints) return control::QuadXPidOracle(1.0f / 30.0f, {});
+  return control::QuadXPidOracle(1.0f / 40.0f, control::QuadXOracleGains::hover());
+}
 
 // Step flags.
 inline constexpr std::uint8_t kEpisodeStart = 1;  // first observation of an episode

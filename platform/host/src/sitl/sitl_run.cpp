@@ -126,11 +126,7 @@ class HostReference {
     if (h.learner.error() != nullptr || h.training.error() != nullptr)
       throw SitlError("invalid configuration");
     // The session's task's oracle, in place (the control side holds a reference to it).
-    if (h.head.task == static_cast<std::uint8_t>(proto::Task::Waypoints)) {
-      oracle_ = Oracle(train::WaypointsTask::kOracleDt, train::WaypointsTask::oracle_gains());
-    } else {
-      oracle_ = Oracle(train::HoverTask::kOracleDt, train::HoverTask::oracle_gains());
-    }
+    oracle_ = proto::task_oracle(static_cast<proto::Task>(h.head.task));
     learning_->reset(h.learner, h.training);
     std::vector<float> p(Learner::kRolloutParams);
     learning_->learner().export_rollout_parameters(p.data());
@@ -199,7 +195,7 @@ class HostReference {
 
  private:
   proto::HelloAck ack_{};
-  Oracle oracle_{train::HoverTask::kOracleDt, train::HoverTask::oracle_gains()};
+  Oracle oracle_ = proto::task_oracle(proto::Task::Hover);
   std::unique_ptr<Control::Queue> queue_ = std::make_unique<Control::Queue>();
   std::unique_ptr<Control::ParamSnapshot> snapshot_ = std::make_unique<Control::ParamSnapshot>();
   std::unique_ptr<Control> control_ = std::make_unique<Control>(oracle_, *queue_, *snapshot_);

@@ -30,7 +30,8 @@ add_test(NAME bench_sim_smoke
 # bench_learner: one SAC / CCGE learner update, the rollout decision, the replay store and SAC
 # on Pendulum end to end (FLOP counters against the in-run peak, as bench_core).
 add_executable(bench_learner bench_learner.cpp)
-target_link_libraries(bench_learner PRIVATE ccge::core ccge::host ccge::sim ccge_bench_support)
+target_link_libraries(bench_learner PRIVATE ccge::core ccge::host ccge::host_runtime ccge::sim
+  ccge_bench_support)
 ccge_target_warnings(bench_learner)
 add_test(NAME bench_learner_smoke
   COMMAND bench_learner --benchmark_min_time=0.001 "--benchmark_filter=LearnerUpdate/SAC/H64/Batch64|LearnerAct/CCGE/H64$")

@@ -30,6 +30,7 @@
 #include "ccge/rl/replay.hpp"
 #include "ccge/rl/training.hpp"
 #include "ccge/rng.hpp"
+#include "ccge_host/fork_join_thread.hpp"
 #include "ccge_sim/pendulum.hpp"
 #include "peak_flops.hpp"
 
@@ -142,6 +143,34 @@ void BM_LearnerUpdate(benchmark::State& state) {
   set_flop_counters(state, update_flop(Hidden, Batch, Mode));
   set_step_counters(state, *learner);
 }
+
+// The same update at `ccge train`'s Waypoints sizes with its critics' work on one thread or
+// shared with the fork-join helper (--update-threads): wall time, both in the same run.
+template <int Hidden, int Batch, int Threads>
+void BM_LearnerUpdateWall(benchmark::State& state) {
+  using L = Learner<Hidden, Batch>;
+  auto learner = std::make_unique<L>(learner_config(OracleUse::Both));
+  auto sample = std::make_unique<typename L::Sample>();
+  ccge::Rng rng(3);
+  fill_sample(*sample, rng);
+  std::unique_ptr<ccge::host::ForkJoinThread> helper;
+  if (Threads == 2) {
+    helper = std::make_unique<ccge::host::ForkJoinThread>();
+    learner->set_fork_join(helper.get());
+  }
+  for (auto _ : state) {
+    learner->update(*sample);
+    benchmark::ClobberMemory();
+  }
+  set_flop_counters(state, update_flop(Hidden, Batch, OracleUse::Both));
+  set_step_counters(state, *learner);
+}
+BENCHMARK(BM_LearnerUpdateWall<128, 256, 1>)
+    ->Name("LearnerUpdateWall/CCGE/H128/Batch256/Threads1")
+    ->UseRealTime();
+BENCHMARK(BM_LearnerUpdateWall<128, 256, 2>)
+    ->Name("LearnerUpdateWall/CCGE/H128/Batch256/Threads2")
+    ->UseRealTime();
 
 BENCHMARK(BM_LearnerUpdate<64, 64, OracleUse::Off>)->Name("LearnerUpdate/SAC/H64/Batch64");
 BENCHMARK(BM_LearnerUpdate<64, 256, OracleUse::Off>)->Name("LearnerUpdate/SAC/H64/Batch256");

@@ -39,9 +39,13 @@ for seed in $(seq "$first_seed" "$last_seed"); do
     jobs+=("$flags $train_flags --seed $seed --out $out/$run-$seed")
   done
 done
-printf '%s\n' "${jobs[@]}" | xargs -P "${PARALLEL:-2}" -I{} sh -c \
+parallel=${PARALLEL:-2}
+threads=0  # one run at a time: each update on two threads where the machine has them
+[ "$parallel" -gt 1 ] && threads=1
+printf '%s\n' "${jobs[@]}" | xargs -P "$parallel" -I{} sh -c \
   "$ccge train --task waypoints --steps $steps --eval-every 10000 --eval-episodes 10 \
-     --checkpoint-every 0 --no-replay-in-checkpoint {} > /dev/null 2>&1 || echo 'failed: {}'"
+     --checkpoint-every 0 --no-replay-in-checkpoint --update-threads $threads {} \
+     > /dev/null 2>&1 || echo 'failed: {}'"
 # Each final policy on 100 evaluation episodes (the first 10 are the ones above), beside the
 # oracle on the same episodes: final_eval.json, which summarize_results.py reads (and
 # best_eval.json).

@@ -284,8 +284,8 @@ def action_of(run):
         return "skip", None
     if os.path.exists(os.path.join(run["dir"], "checkpoint.bin")):
         return "resume", [run["command"][0], "train", "--resume", run["dir"],
-                          "--steps", str(run["steps"])]
-    return "start", run["command"]
+                          "--steps", str(run["steps"])] + run.get("runtime_flags", [])
+    return "start", run["command"] + run.get("runtime_flags", [])
 
 
 def write_status(run, status):
@@ -377,6 +377,9 @@ def cmd_local(m, out, args):
     if args.jobs < 1:
         raise ManifestError(f"-j {args.jobs}: wants at least 1 run at a time")
     runs = runs_of(m, out)
+    if args.jobs > 1:  # the runs share the machine's cores: each update on one thread
+        for run in runs:
+            run["runtime_flags"] = ["--update-threads", "1"]
     stop = Stop()
     stop.install()
     results = {}

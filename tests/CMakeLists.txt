@@ -55,10 +55,12 @@ gtest_discover_tests(test_learning DISCOVERY_MODE PRE_TEST PROPERTIES LABELS lea
 endif()
 
 # The two-core runtime: SPSC queue and parameter snapshot, single-threaded and under
-# concurrent stress, the host's thread placement and pacer, and two-core training; label
+# concurrent stress, the host's thread placement and pacer, two-core training and the learner's
+# fork-join thread; label
 # "runtime" (the tsan preset runs only these).
 find_package(Threads REQUIRED)
-add_executable(test_runtime test_runtime.cpp test_host_runtime.cpp test_two_core_training.cpp)
+add_executable(test_runtime test_runtime.cpp test_host_runtime.cpp test_two_core_training.cpp
+  test_fork_join.cpp)
 target_link_libraries(test_runtime PRIVATE ccge::core ccge::host_runtime ccge::sim Threads::Threads
   GTest::gtest GTest::gtest_main)
 ccge_target_warnings(test_runtime)

@@ -2,7 +2,8 @@
 // queue (including when it is full and drops), polling the parameter snapshot (nothing new,
 // a pick-up, a refused corrupt publication), and the learner side's pops and publications;
 // and two-core training as a whole (both threads: steps, hand-overs, pick-ups, updates,
-// publications, pause and resume).
+// publications, pause and resume); and learner updates that share their critics' work with the
+// fork-join helper thread.
 // Separate binary: it links counting_allocator.cpp, which replaces the global allocator.
 #include <gtest/gtest.h>
 
@@ -12,6 +13,7 @@
 #include "ccge/rl/training.hpp"
 #include "ccge/runtime/snapshot.hpp"
 #include "ccge/runtime/spsc_queue.hpp"
+#include "ccge_host/fork_join_thread.hpp"
 #include "ccge_host/two_core_training.hpp"
 #include "ccge_sim/pendulum.hpp"
 #include "counting_allocator.hpp"
@@ -107,6 +109,35 @@ TEST(RuntimeNoAlloc, TwoCoreTrainingDoesNotAllocate) {
     EXPECT_GT(runtime->stats().updates, 0u);
     runtime->stop();
   }
+#endif
+}
+
+TEST(RuntimeNoAlloc, LearnerUpdatesOnTwoThreadsDoNotAllocate) {
+#if !CCGE_COUNTING_ALLOCATOR
+  GTEST_SKIP() << "allocation counting is off under AddressSanitizer";
+#else
+  using Learner = ccge::rl::Learner<float, 23, 4, 32, 32>;
+  ccge::rl::LearnerConfig c;
+  c.oracle = ccge::rl::OracleUse::Both;
+  auto learner = std::make_unique<Learner>(c);
+  auto sample = std::make_unique<Learner::Sample>();
+  sample->observation.setConstant(0.1f);
+  sample->next_observation.setConstant(0.2f);
+  sample->action.setConstant(0.3f);
+  sample->oracle_action.setConstant(-0.3f);
+  sample->reward.setConstant(1.0f);
+  sample->terminated.setZero();
+  sample->truncated.setZero();
+  ccge::host::ForkJoinThread fj;  // starting the helper allocates; counting starts after
+  learner->set_fork_join(&fj);
+  long allocations = 0;
+  {
+    CountAllocations counter;
+    for (int u = 0; u < 50; ++u) learner->update(*sample);
+    allocations = counter.count();
+  }
+  EXPECT_EQ(allocations, 0);
+  EXPECT_EQ(learner->stats().critic_steps, 50u);
 #endif
 }
 

@@ -11,7 +11,7 @@ ccge_target_warnings(ccge_host)
 # permitted, the monotonic clock and the absolute-deadline pacer. A library of its own so that
 # users of ccge::host do not link pthreads for it.
 find_package(Threads REQUIRED)
-add_library(ccge_host_runtime STATIC src/runtime.cpp)
+add_library(ccge_host_runtime STATIC src/runtime.cpp src/fork_join_thread.cpp)
 add_library(ccge::host_runtime ALIAS ccge_host_runtime)
 target_include_directories(ccge_host_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ccge_host_runtime PUBLIC ccge::core Threads::Threads)

@@ -37,6 +37,7 @@ struct RuntimeSettings {
   int rt_priority = 0;        // > 0: SCHED_FIFO priority asked for the control thread
   int control_core = -1;      // core of the control thread (-1: see the help)
   int learner_core = -1;      // two-core: core of the learner thread (-1: core 1)
+  int update_threads = 0;     // threads of each learner update (0: 2 where possible, else 1)
 };
 
 template <typename S, typename F>
@@ -71,6 +72,11 @@ constexpr void for_each_field(S& s, F&& f) {
                 s.control_core, -1, 1023});
   f(Number<Int>{"learner_core", "two-core: core of the learner thread (-1: core 1)", s.learner_core,
                 -1, 1023});
+  f(Number<Int>{"update_threads",
+                "threads that share each learner update, its critics' work split between them "
+                "(the same results for any count; 0: 2 with the single-core runtime on a "
+                "machine with 2 or more cores, else 1)",
+                s.update_threads, 0, 2});
 }
 
 // A deterministic evaluation: the mean over its episodes.
@@ -80,6 +86,7 @@ struct EvalResult {
 
 // What a two-core session's threads exchanged (summary.json "runtime").
 struct RuntimeCounters {
+  int update_threads = 1;  // threads each learner update ran on
   bool two_core = false;
   TwoCoreOptions options{};
   TwoCoreStats stats{};

@@ -12,6 +12,7 @@
 #include "ccge/rl/learner.hpp"
 #include "ccge/rl/policy.hpp"
 #include "ccge/rl/training.hpp"
+#include "ccge_host/fork_join_thread.hpp"
 #include "ccge_host/guard_export.hpp"
 #include "ccge_host/policy_export.hpp"
 #include "ccge_host/two_core_training.hpp"
@@ -64,6 +65,11 @@ class SizedRunImpl final : public SizedRun {
   const char* config_error() const override { return loop_->config_error(); }
 
   std::string start_runtime(const RuntimeSettings& rt, std::uint64_t acting_seed) override {
+    if (rt.update_threads == 2) {
+      fork_join_ = std::make_unique<ForkJoinThread>();
+      learner_->set_fork_join(fork_join_.get());
+      update_threads_ = 2;
+    }
     if (rt.runtime != RuntimeMode::TwoCore) return {};
     TwoCoreOptions o;
     o.work = rt.free_learner ? LearnerWork::Free : LearnerWork::Locked;
@@ -73,6 +79,7 @@ class SizedRunImpl final : public SizedRun {
     o.acting_seed = acting_seed;
     if (const char* e = TwoCore::error(o)) return e;
     policy_ = std::make_unique<LearnerT>(*learner_);  // the acting copy (same configuration)
+    policy_->set_fork_join(nullptr);                  // it acts; only the learner updates
     two_core_ = std::make_unique<TwoCore>(*loop_, *learner_, *policy_, o);
     two_core_->start();
     return {};
@@ -86,9 +93,12 @@ class SizedRunImpl final : public SizedRun {
   }
   void stop_runtime() override {
     if (two_core_ != nullptr) two_core_->stop();
+    learner_->set_fork_join(nullptr);
+    fork_join_.reset();
   }
   RuntimeCounters runtime_counters() const override {
     RuntimeCounters c;
+    c.update_threads = update_threads_;
     if (two_core_ != nullptr) {
       c.two_core = true;
       c.options = two_core_->options();
@@ -234,6 +244,8 @@ class SizedRunImpl final : public SizedRun {
   std::unique_ptr<Loop> loop_;
   std::unique_ptr<LearnerT> policy_;  // two-core: the acting copy
   std::unique_ptr<TwoCore> two_core_;
+  std::unique_ptr<ForkJoinThread> fork_join_;  // update_threads 2: the update's second thread
+  int update_threads_ = 1;
 };
 
 template <typename Task, int Hidden>

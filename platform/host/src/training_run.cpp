@@ -184,6 +184,9 @@ class TrainingRun {
     RuntimeSettings placed = rt;
     placed.control_core = rt.control_core >= 0 ? rt.control_core : two ? 0 : -1;
     placed.learner_core = rt.learner_core >= 0 ? rt.learner_core : two ? 1 : -1;
+    placed.update_threads = rt.update_threads > 0         ? rt.update_threads
+                            : !two && usable_cores() >= 2 ? 2
+                                                          : 1;
     control_setup_ = setup_current_thread(placed.control_core, rt.rt_priority);
     if (rt.control_rate > 0.0)
       pacer_ = std::make_unique<Pacer>(static_cast<std::int64_t>(1e9 / rt.control_rate + 0.5));
@@ -677,6 +680,7 @@ class TrainingRun {
     r["control_rate_hz"] = rt.control_rate;
     r["deadline_misses"] = pacer_ != nullptr ? pacer_->misses() : 0;
     r["control_thread"] = describe(control_setup_, buf, sizeof buf);
+    r["update_threads"] = sized_->runtime_counters().update_threads;
     const double t = session_seconds() - overhead_s_;
     const double steps =
         static_cast<double>(static_cast<std::int64_t>(sized_->env_steps()) - start_step_);
@@ -749,6 +753,8 @@ class TrainingRun {
     } else if (control_setup_.core >= 0 || control_setup_.priority > 0) {
       std::printf("ccge train: single-core runtime on %s\n", control);
     }
+    if (rc.update_threads > 1)
+      std::printf("ccge train: each update's critics on %d threads\n", rc.update_threads);
     if (pacer_ != nullptr)
       std::printf("ccge train: control loop paced at %g Hz\n", req_.runtime.control_rate);
     if (!oracle_level_.returns.empty())

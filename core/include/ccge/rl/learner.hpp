@@ -26,6 +26,10 @@
 //   alpha step   L_alpha = -log_alpha mean(log pi(a|s) + target_entropy)
 // A step whose loss or gradient is non-finite is skipped (nothing written) and counted.
 //
+// The per-critic work of an update (targets, forwards, backwards, optimizer steps) can run on
+// several threads through set_fork_join (ccge/runtime/fork_join.hpp): the results are the same
+// bit for bit with or without it.
+//
 // act() is the rollout decision (eq. 12): the policy's sample, and at training the oracle's
 // action instead when the decision says so; evaluation acts with tanh(mean) and never defers.
 #pragma once
@@ -50,6 +54,7 @@
 #include "ccge/rl/rollout_policy.hpp"
 #include "ccge/rl/squashed_gaussian.hpp"
 #include "ccge/rng.hpp"
+#include "ccge/runtime/fork_join.hpp"
 
 namespace ccge::rl {
 
@@ -347,6 +352,11 @@ class Learner {
   // ---------------------------------------------------------------------------------------
   // Learning.
 
+  // Where update() runs its per-critic work: null (the default) runs it in order on the
+  // calling thread. The ForkJoin must outlive the updates that use it; a copy of the learner
+  // shares it.
+  void set_fork_join(runtime::ForkJoin* fj) noexcept { fork_join_ = fj; }
+
   // One critic step, one actor step and one alpha step on a sampled batch.
   void update(const Sample& batch) noexcept {
     if (config_error_ != nullptr) return;
@@ -369,14 +379,16 @@ class Learner {
     head_.forward(actor_ws_.output().template topRows<ActSize>(),
                   actor_ws_.output().template bottomRows<ActSize>(), noise_);
 
-    // Targets.
-    target_ws_.input().template topRows<ObsSize>() = b.next_observation;
-    target_ws_.input().template bottomRows<ActSize>() = head_.action;
-    for (int c = 0; c < Critics; ++c) {
-      targets_[c].forward(target_ws_);
-      next_q_.row(c) = target_ws_.output().row(0);
-      next_u_.row(c) = softplus_row(target_ws_.output().row(1), offsets_[c]);
-    }
+    // Targets, each in its critic's workspace (the critic's own forward follows).
+    auto target = [&](int c) noexcept {
+      auto& ws = critic_ws_[c];
+      ws.input().template topRows<ObsSize>() = b.next_observation;
+      ws.input().template bottomRows<ActSize>() = head_.action;
+      targets_[c].forward(ws);
+      next_q_.row(c) = ws.output().row(0);
+      next_u_.row(c) = softplus_row(ws.output().row(1), offsets_[c]);
+    };
+    runtime::fork_join(fork_join_, Critics, target);
     const T gamma = static_cast<T>(config_.gamma);
     const Row not_done = (Row::Ones() - b.terminated);
     const T a = alpha();
@@ -385,31 +397,38 @@ class Learner {
     target_u_bootstrap_ = gamma * not_done.cwiseProduct(next_u_.colwise().minCoeff());
     const bool explicit_u = config_.uncertainty == Uncertainty::Explicit;
 
-    CriticLosses losses;
     const T inv_b = T(1) / static_cast<T>(Batch);
-    for (int c = 0; c < Critics; ++c) {
+    T loss_q[Critics], loss_u[Critics];
+    auto critic_pass = [&](int c) noexcept {
       auto& ws = critic_ws_[c];
+      auto& d = d_critic_[c];
       ws.input().template topRows<ObsSize>() = b.observation;
       ws.input().template bottomRows<ActSize>() = b.action;
       critics_[c].forward(ws);
       const Row q = ws.output().row(0);
       const Row raw = ws.output().row(1);
       const Row err = q - target_q_;
-      losses.q += err.squaredNorm() * inv_b;
-      d_critic_.row(0) = T(2) * inv_b * err;
+      loss_q[c] = err.squaredNorm() * inv_b;
+      loss_u[c] = T(0);
+      d.row(0) = T(2) * inv_b * err;
       if (explicit_u) {
         const Row u = softplus_row(raw, offsets_[c]);
         // y_U holds the squared TD error fixed (stop-gradient), as the reference does.
         const Row target_u =
             (err.array().square() + target_u_bootstrap_.array().square()).sqrt().matrix();
         const Row err_u = u - target_u;
-        losses.u += err_u.squaredNorm() * inv_b;
-        d_critic_.row(1) =
-            (T(2) * inv_b * err_u.array() * sigmoid_row(raw, offsets_[c]).array()).matrix();
+        loss_u[c] = err_u.squaredNorm() * inv_b;
+        d.row(1) = (T(2) * inv_b * err_u.array() * sigmoid_row(raw, offsets_[c]).array()).matrix();
       } else {
-        d_critic_.row(1).setZero();
+        d.row(1).setZero();
       }
-      critics_[c].backward(ws, d_critic_, &critic_grad_[c]);
+      critics_[c].backward(ws, d, &critic_grad_[c]);
+    };
+    runtime::fork_join(fork_join_, Critics, critic_pass);
+    CriticLosses losses;
+    for (int c = 0; c < Critics; ++c) {  // in critic order, whichever thread ran each
+      losses.q += loss_q[c];
+      losses.u += loss_u[c];
     }
     return losses;
   }
@@ -424,10 +443,11 @@ class Learner {
       ++stats_.rejected_critic_steps;
       return false;
     }
-    for (int c = 0; c < Critics; ++c) {
+    auto critic_step = [&](int c) noexcept {
       critic_opt_[c].step(critics_[c].data(), critic_grad_[c].data());
       optim::polyak_update(targets_[c], critics_[c], static_cast<T>(config_.tau));
-    }
+    };
+    runtime::fork_join(fork_join_, Critics, critic_step);
     ++stats_.critic_steps;
     stats_.critic_loss = static_cast<float>(losses.q);
     stats_.uncertainty_loss = static_cast<float>(losses.u);
@@ -447,13 +467,16 @@ class Learner {
 
     // Backward: critics (frozen, input gradient only), the squashed Gaussian, the actor.
     d_action_ = T(2) * inv_b * (head_.action - b.oracle_action) * sup_.asDiagonal();
-    for (int c = 0; c < Critics; ++c) {
-      d_critic_.setZero();
+    auto critic_input_gradient = [&](int c) noexcept {
+      auto& d = d_critic_[c];
+      d.setZero();
       for (int j = 0; j < Batch; ++j)
-        if (argmin_[static_cast<std::size_t>(j)] == c) d_critic_(0, j) = -(T(1) - sup_(j)) * inv_b;
-      critics_[c].template backward_input_tail<ActSize>(critic_ws_[c], d_critic_);
+        if (argmin_[static_cast<std::size_t>(j)] == c) d(0, j) = -(T(1) - sup_(j)) * inv_b;
+      critics_[c].template backward_input_tail<ActSize>(critic_ws_[c], d);
+    };
+    runtime::fork_join(fork_join_, Critics, critic_input_gradient);
+    for (int c = 0; c < Critics; ++c)
       d_action_ += critic_ws_[c].template input_gradient_tail<ActSize>();
-    }
     const Row d_log_prob = Row::Constant(a * inv_b);
     head_.backward(d_action_, d_log_prob, d_mean_, d_log_std_);
     d_actor_.template topRows<ActSize>() = d_mean_;
@@ -523,25 +546,22 @@ class Learner {
 
     const bool supervise = uses_supervision(config_.oracle);
     const bool explicit_u = config_.uncertainty == Uncertainty::Explicit;
-    if (supervise) {
-      // Critics at the oracle's actions first; the workspaces are then reused for (s, a).
-      for (int c = 0; c < Critics; ++c) {
-        auto& ws = critic_ws_[c];
-        ws.input().template topRows<ObsSize>() = b.observation;
+    auto critic_values = [&](int c) noexcept {
+      auto& ws = critic_ws_[c];
+      ws.input().template topRows<ObsSize>() = b.observation;
+      if (supervise) {
+        // Critics at the oracle's actions first; the workspace is then reused for (s, a).
         ws.input().template bottomRows<ActSize>() = b.oracle_action;
         critics_[c].forward(ws);
         oracle_q_.row(c) = ws.output().row(0);
         oracle_u_.row(c) = softplus_row(ws.output().row(1), offsets_[c]);
       }
-    }
-    for (int c = 0; c < Critics; ++c) {
-      auto& ws = critic_ws_[c];
-      ws.input().template topRows<ObsSize>() = b.observation;
       ws.input().template bottomRows<ActSize>() = head_.action;
       critics_[c].forward(ws);
       policy_q_.row(c) = ws.output().row(0);
       policy_u_.row(c) = softplus_row(ws.output().row(1), offsets_[c]);
-    }
+    };
+    runtime::fork_join(fork_join_, Critics, critic_values);
 
     T loss = T(0), q_sum = T(0), u_sum = T(0);
     for (int j = 0; j < Batch; ++j) {
@@ -887,7 +907,6 @@ class Learner {
   // Workspaces and gradients.
   typename Actor::template Workspace<Batch> actor_ws_;
   typename Critic::template Workspace<Batch> critic_ws_[Critics];
-  typename Critic::template Workspace<Batch> target_ws_;
   typename Actor::template Workspace<1> act_ws_;
   typename Critic::template Workspace<2> decision_ws_;
   typename Actor::Gradient actor_grad_;
@@ -904,10 +923,11 @@ class Learner {
   Row advantage_ = Row::Zero(), awac_weight_ = Row::Zero(), stored_log_prob_ = Row::Zero();
   ActBatch stored_eps_ = ActBatch::Zero();
   std::array<int, Batch> argmin_{};
-  Eigen::Matrix<T, 2, Batch> d_critic_;
+  Eigen::Matrix<T, 2, Batch> d_critic_[Critics];
   ActBatch d_action_, d_mean_, d_log_std_;
   Eigen::Matrix<T, 2 * ActSize, Batch> d_actor_;
   T last_actor_loss_ = T(0);
+  runtime::ForkJoin* fork_join_ = nullptr;
 };
 
 }  // namespace ccge::rl

@@ -3,8 +3,6 @@
 #include <chrono>
 #include <thread>
 
-#include "ccge_host/runtime.hpp"
-
 #if defined(__SSE__)
 #include <immintrin.h>
 #endif
@@ -62,9 +60,9 @@ std::uint32_t wait_for_change(const std::atomic<std::uint32_t>& value, std::uint
 
 }  // namespace
 
-ForkJoinThread::ForkJoinThread(int core) {
+ForkJoinThread::ForkJoinThread() {
   const unsigned fp_control = current_fp_control();
-  thread_ = std::thread([this, core, fp_control] { helper_main(core, fp_control); });
+  thread_ = std::thread([this, fp_control] { helper_main(fp_control); });
 }
 
 ForkJoinThread::~ForkJoinThread() {
@@ -90,9 +88,8 @@ void ForkJoinThread::run(int n, Task task, void* context) noexcept {
   while (done != generation) done = wait_for_change(done_, done, nullptr);
 }
 
-void ForkJoinThread::helper_main(int core, unsigned fp_control) noexcept {
+void ForkJoinThread::helper_main(unsigned fp_control) noexcept {
   set_fp_control(fp_control);
-  if (core >= 0) pin_error_.store(pin_current_thread(core), std::memory_order_release);
   std::uint32_t seen = 0;
   for (;;) {
     seen = wait_for_change(posted_, seen, &sleeps_);

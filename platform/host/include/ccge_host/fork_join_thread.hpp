@@ -23,21 +23,18 @@ namespace ccge::host {
 
 class ForkJoinThread final : public runtime::ForkJoin {
  public:
-  // core >= 0 pins the helper to that core; -1 leaves it to the scheduler.
-  explicit ForkJoinThread(int core = -1);
+  ForkJoinThread();
   ~ForkJoinThread();
   ForkJoinThread(const ForkJoinThread&) = delete;
   ForkJoinThread& operator=(const ForkJoinThread&) = delete;
 
   void run(int n, Task task, void* context) noexcept override;
 
-  // errno of pinning the helper (0: pinned or not asked).
-  int pin_error() const noexcept { return pin_error_.load(std::memory_order_acquire); }
   // Times the helper went to sleep waiting for work (it spun for the rest).
   std::uint64_t sleeps() const noexcept { return sleeps_.load(std::memory_order_relaxed); }
 
  private:
-  void helper_main(int core, unsigned fp_control) noexcept;
+  void helper_main(unsigned fp_control) noexcept;
 
   // The posted work: written by run() before the release increment of posted_.
   Task task_ = nullptr;
@@ -46,7 +43,6 @@ class ForkJoinThread final : public runtime::ForkJoin {
   alignas(64) std::atomic<std::uint32_t> posted_{0};  // generation of the latest work
   alignas(64) std::atomic<std::uint32_t> done_{0};    // generation the helper finished
   std::atomic<bool> stop_{false};
-  std::atomic<int> pin_error_{0};
   std::atomic<std::uint64_t> sleeps_{0};
   std::thread thread_;
 };

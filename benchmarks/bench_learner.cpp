@@ -129,13 +129,20 @@ void set_step_counters(benchmark::State& state, const L& learner) {
 // ---------------------------------------------------------------------------------------------
 // 1. One full update.
 
-template <int Hidden, int Batch, OracleUse Mode>
+// Threads 2: the critics' work shared with the fork-join helper (--update-threads), timed in
+// wall time (the helper's CPU time is not the benchmark thread's).
+template <int Hidden, int Batch, OracleUse Mode, int Threads = 1>
 void BM_LearnerUpdate(benchmark::State& state) {
   using L = Learner<Hidden, Batch>;
   auto learner = std::make_unique<L>(learner_config(Mode));
   auto sample = std::make_unique<typename L::Sample>();
   ccge::Rng rng(3);
   fill_sample(*sample, rng);
+  std::unique_ptr<ccge::host::ForkJoinThread> helper;
+  if constexpr (Threads == 2) {
+    helper = std::make_unique<ccge::host::ForkJoinThread>();
+    learner->set_fork_join(helper.get());
+  }
   for (auto _ : state) {
     learner->update(*sample);
     benchmark::ClobberMemory();
@@ -144,31 +151,11 @@ void BM_LearnerUpdate(benchmark::State& state) {
   set_step_counters(state, *learner);
 }
 
-// The same update at `ccge train`'s Waypoints sizes with its critics' work on one thread or
-// shared with the fork-join helper (--update-threads): wall time, both in the same run.
-template <int Hidden, int Batch, int Threads>
-void BM_LearnerUpdateWall(benchmark::State& state) {
-  using L = Learner<Hidden, Batch>;
-  auto learner = std::make_unique<L>(learner_config(OracleUse::Both));
-  auto sample = std::make_unique<typename L::Sample>();
-  ccge::Rng rng(3);
-  fill_sample(*sample, rng);
-  std::unique_ptr<ccge::host::ForkJoinThread> helper;
-  if (Threads == 2) {
-    helper = std::make_unique<ccge::host::ForkJoinThread>();
-    learner->set_fork_join(helper.get());
-  }
-  for (auto _ : state) {
-    learner->update(*sample);
-    benchmark::ClobberMemory();
-  }
-  set_flop_counters(state, update_flop(Hidden, Batch, OracleUse::Both));
-  set_step_counters(state, *learner);
-}
-BENCHMARK(BM_LearnerUpdateWall<128, 256, 1>)
+// `ccge train`'s Waypoints sizes on one thread and on two, in wall time, in the same run.
+BENCHMARK(BM_LearnerUpdate<128, 256, OracleUse::Both, 1>)
     ->Name("LearnerUpdateWall/CCGE/H128/Batch256/Threads1")
     ->UseRealTime();
-BENCHMARK(BM_LearnerUpdateWall<128, 256, 2>)
+BENCHMARK(BM_LearnerUpdate<128, 256, OracleUse::Both, 2>)
     ->Name("LearnerUpdateWall/CCGE/H128/Batch256/Threads2")
     ->UseRealTime();
 
